@@ -23,6 +23,7 @@ import numpy as np
 
 from .dataset import Dataset
 from .errors import MappingInputError
+from .matched import Template, analytic_xcorr, make_template, noise_power, split_peak
 from .params import MappingParams
 
 __all__ = ["EchoTable", "extract_echoes", "envelopes", "find_peaks_refined", "ECHO_COLUMNS"]
@@ -108,22 +109,9 @@ def _wrap(a: float) -> float:
     return math.pi if w == -math.pi else w
 
 
-def envelopes(
-    a: np.ndarray, excitation: np.ndarray, sample_rate: float, params: MappingParams
-) -> tuple[np.ndarray, np.ndarray]:
-    """Processed envelopes of A-scans (last axis time).
-
-    Band-pass (zero-phase Butterworth, ``sosfiltfilt``), cross-correlation
-    ``R[k] = sum_m x[k + m] e[m]`` (lag k <-> time sample k, so an echo delayed by tau
-    peaks at t = tau), Hilbert envelope.
-
-    Returns
-    -------
-    env : ndarray, same shape as ``a``, float64
-    noise : ndarray, ``a.shape[:-1]``
-        Robust RMS of the noise envelope: ``sqrt(2) * 1.4826 * median(|R|)``.
-    """
-    from scipy import fft as sfft
+def bandpass(a: np.ndarray, sample_rate: float, params: MappingParams) -> np.ndarray:
+    """Zero-phase Butterworth band-pass (``sosfiltfilt``) of A-scans (last axis time),
+    float64; records too short for the filter's padding pass through unchanged."""
     from scipy.signal import butter, sosfiltfilt
 
     nyq = 0.5 * sample_rate
@@ -140,21 +128,31 @@ def envelopes(
         output="sos",
     )
     x = np.asarray(a, dtype=np.float64)
-    n_t = x.shape[-1]
-    x = sosfiltfilt(sos, x, axis=-1) if n_t > 3 * (2 * len(sos) + 1) else x
-    e = np.asarray(excitation, dtype=np.float64)
-    # correlation and analytic signal in one spectrum: zero-padded to n >= T + E - 1 (no
-    # circular wrap), negative frequencies removed, positive ones doubled (Hilbert)
-    n = sfft.next_fast_len(n_t + e.size - 1, real=False)
-    spec = sfft.rfft(x, n, axis=-1, workers=-1) * np.conj(sfft.rfft(e, n))
-    full = np.zeros((*spec.shape[:-1], n), dtype=np.complex128)
-    full[..., 0] = spec[..., 0]
-    full[..., 1 : n // 2] = 2.0 * spec[..., 1 : n // 2]
-    full[..., n // 2] = spec[..., n // 2]
-    z = sfft.ifft(full, axis=-1, workers=-1)[..., :n_t]
-    env = np.abs(z)
-    noise = math.sqrt(2.0) * 1.4826 * np.median(np.abs(z.real), axis=-1)
-    return env, noise
+    return sosfiltfilt(sos, x, axis=-1) if x.shape[-1] > 3 * (2 * len(sos) + 1) else x
+
+
+def envelopes(
+    a: np.ndarray, excitation: np.ndarray, sample_rate: float, params: MappingParams
+) -> tuple[np.ndarray, np.ndarray]:
+    """Processed envelopes of A-scans (last axis time).
+
+    Band-pass (zero-phase Butterworth, ``sosfiltfilt``), cross-correlation
+    ``R[k] = sum_m x[k + m] e[m]`` (lag k <-> time sample k, so an echo delayed by tau
+    peaks at t = tau), Hilbert envelope.
+
+    Returns
+    -------
+    env : ndarray, same shape as ``a``, float64
+    noise : ndarray, ``a.shape[:-1]``
+        Robust RMS of the noise envelope: ``sqrt(2) * 1.4826 * median(|R|)``.
+    """
+    (z,) = analytic_xcorr(bandpass(a, sample_rate, params), [excitation])
+    return _envelope_noise(z)
+
+
+def _envelope_noise(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Envelope ``|z|`` and robust noise RMS of an analytic correlation (see envelopes)."""
+    return np.abs(z), math.sqrt(2.0) * 1.4826 * np.median(np.abs(z.real), axis=-1)
 
 
 def find_peaks_refined(
@@ -194,6 +192,45 @@ def _reference_level(ds: Dataset, p: MappingParams) -> float | None:
             f"{ds.path}: normalise_to='reference' but the file has no 'reference' variable"
         )
     return None
+
+
+def _template(ds: Dataset, p: MappingParams) -> Template | None:
+    """The template of the two-echo fit (the dataset's reference echo, band-passed),
+    when ``p.resolve_overlaps`` and the file has a reference."""
+    if not p.resolve_overlaps or ds.reference is None:
+        return None
+    assert p.group_velocity is not None
+    ref = bandpass(ds.reference, ds.sample_rate, p)
+    if not np.abs(ref).max() > 0:
+        raise MappingInputError(f"{ds.path}: the 'reference' A-scan is all zero")
+    d_ref = float(ds.attrs.get("reference_distance", 1.0))
+    return make_template(ref, 2.0 * d_ref / p.group_velocity)
+
+
+def _split(
+    c: np.ndarray, tpl: Template, t: np.ndarray, amp: np.ndarray, t0: float, fs: float,
+    thr: float,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Peaks (times s, amplitudes) of one receiver, each merged pair replaced by its
+    first arrival (:func:`ogm.matched.split_peak` on the matched-filter output ``c``):
+    the specular echo of a reflector is its shortest path, the later component a
+    multipath arrival (edge + side wall) that biased the merged peak late."""
+    if not t.size:
+        return t, amp
+    sigma2 = noise_power(c, tpl)
+    frac = tpl.arrival(0.0, t0, fs)
+    ts: list[float] = []
+    amps: list[float] = []
+    for tk, ak in zip(t, amp, strict=True):
+        pair = split_peak(c, tpl, float((tk - frac) * fs), height=thr, sigma2=sigma2)
+        if pair is None:
+            ts.append(float(tk))
+            amps.append(float(ak))
+        else:  # the first arrival is the specular echo; the later one, multipath
+            ts.append(float(tpl.arrival(pair[0][0], t0, fs)))
+            amps.append(pair[0][1])
+    order = np.argsort(ts, kind="stable")
+    return np.asarray(ts)[order], np.asarray(amps)[order]
 
 
 def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTable:
@@ -240,6 +277,7 @@ def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTabl
     start = max(0, int(math.ceil((gate_t - t0) * fs)))
     distance = int(round(p.min_separation * fs))
     ref = _reference_level(ds, p)
+    tpl = _template(ds, p)
     if ref is None and p.dead_zone >= float(t_direct.min()) + burst:
         raise MappingInputError(
             f"{ds.path}: the direct signal lies in the dead zone ({p.dead_zone} s) and the "
@@ -249,7 +287,14 @@ def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTabl
     nmax = p.echoes_per_direction
     cols: dict[str, list[Any]] = {k: [] for k in ECHO_COLUMNS}
     for ip0, chunk in ds.ascan.iter_chunks(16):
-        env_chunk, noise_chunk = envelopes(chunk, ds.excitation, fs, p)
+        # one band-pass and one forward FFT for the excitation correlation and, with a
+        # template, the matched filter of the two-echo fit
+        xbp = bandpass(chunk, fs, p)
+        if tpl is None:
+            (z_chunk,) = analytic_xcorr(xbp, [ds.excitation])
+        else:
+            z_chunk, mf_chunk = analytic_xcorr(xbp, [ds.excitation, tpl.wave], [0, tpl.shift(fs)])
+        env_chunk, noise_chunk = _envelope_noise(z_chunk)
         for j in range(chunk.shape[0]):
             ip = ip0 + j
             env_all, noise_all = env_chunk[j], noise_chunk[j]
@@ -279,6 +324,9 @@ def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTabl
                     )
                     for ir, lev in zip((i1, i2), levels, strict=True)
                 )
+                if tpl is not None:
+                    ta, aa = _split(mf_chunk[j, ia, i1], tpl, ta, aa, t0, fs, thr)
+                    tb, ab = _split(mf_chunk[j, ia, i2], tpl, tb, ab, t0, fs, thr)
                 found = _pair(ta, aa, tb, ab, c, (x1, y1), (x2, y2), dmax, 0.5 / fs)
                 for direction in (1, -1):
                     sel = sorted((e for e in found if e[0] == direction), key=lambda e: e[1])

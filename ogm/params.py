@@ -50,6 +50,11 @@ class MappingParams:
     reference_value : float or None
         Envelope peak (in processed-envelope units of ``ascan``) that maps to 0 dB, for
         ``normalise_to="value"``.
+    resolve_overlaps : bool
+        Test each detected peak for two merged echoes (a specular echo and a multipath
+        arrival less than a burst later), by a least-squares fit of two copies of the
+        dataset's ``reference`` echo, and keep both (default True; needs a reference).
+        See :mod:`ogm.matched`.
     pair_tolerance : float
         s, slack added to the largest possible inter-receiver delay ``|R1 - R2| / c``.
     min_separation : float or None
@@ -104,6 +109,7 @@ class MappingParams:
     echoes_per_direction: int = 2
     normalise_to: str = "auto"
     reference_value: float | None = None
+    resolve_overlaps: bool = True
     pair_tolerance: float = 2e-6
     min_separation: float | None = None
     dead_zone: float | None = None

@@ -21,6 +21,7 @@ def _map(args: argparse.Namespace) -> int:
         z_max=args.z_max,
         beta=None if args.beta_deg is None else math.radians(args.beta_deg),
         shadowing=False if args.no_shadowing else None,
+        resolve_overlaps=False if args.no_resolve else None,
     )
     m = ogm.build_map(ds, params)
     outputs = [args.output]
@@ -64,5 +65,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--no-shadowing",
         action="store_true",
         help="DESIGN 7's literal free rule: free sweeps pass through mapped reflectors",
+    )
+    p.add_argument(
+        "--no-resolve",
+        action="store_true",
+        help="do not split merged echo pairs (ogm.matched); time each envelope peak as it is",
     )
     p.set_defaults(func=_map)

@@ -60,13 +60,10 @@ def test_matched_reflectors_are_first_order_paths_of_the_simulator(lab_run):
     assert not missing, f"{len(missing)} matched echoes have no simulated first-order path"
 
 
-@pytest.mark.xfail(
-    reason="measured on paper-lab-plate-v1 seed 0: sigma 2.39 mm, bias +0.46 mm (robust MAD "
-    "sigma 0.11 mm): the tail is edge echoes at 1-1.75 m overlapping the corner echoes of the "
-    "nearer long side (~20 us later, within the pulse), physics of the narrow plate",
-    strict=True,
-)
 def test_paper_lab_range_accuracy(lab_run):
+    """Paper 4.2 / Fig. 14b: range sigma <= 1.7 mm, |bias| < 1 mm at 30 dB. Measured on
+    seed 0: sigma 0.72 mm, bias +0.09 mm (2.39 mm before the two-echo fit of
+    ogm.matched separated the edge + side-wall multipath from the edge echo)."""
     r = lab_run.scores["range"]
     assert lab_run.scores["inputs"]["overrides"] == {}
     assert r["n"] >= 50
