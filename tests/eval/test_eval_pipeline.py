@@ -72,12 +72,25 @@ def test_paper_lab_range_accuracy(lab_run):
 
 
 @pytest.mark.xfail(
-    reason="measured on paper-fea-plate-v1 seed 0: hole recall 0.69, cut 0.92: the hole's top "
-    "side is seen only from the 25 cm corridor, where its echo and the top edge's echo arrive "
-    "within one pulse length of each other and are not separated",
+    reason="measured on paper-fea-plate-v1 seed 0: hole recall 0.69 (sides: bottom 1.00, "
+    "left 1.00, right 0.73, top 0.06), cut 0.92: the hole's top side is seen only from the "
+    "25 cm corridor, 8 cm behind the sensor, where its echo (50 us) and the top edge's (17 cm "
+    "ahead, 106 us) overlap within the 6-period EMAT's ~125 us echo and the direct signal's "
+    "tail; a second corridor pass at y = 0.93 m gives 0.75 (not adopted: F1 falls to 0.64)",
     strict=True,
 )
 def test_paper_fea_hole_and_cut_found(fea_run):
     pf = fea_run.scores["map"]["per_feature"]
     assert pf["hole"] >= MIN_FEATURE_RECALL
     assert pf["cut"] >= MIN_FEATURE_RECALL
+
+
+def test_calibrated_lab_scenario_range_sigma_near_the_paper(lab_v2_run):
+    """Issue 8: paper-lab-plate-v2 (v1 plus the laboratory error sources, sizes from their
+    reasons in its description) gives a range sigma within 30 % of the paper's 1.7 mm
+    (Fig. 14b). Measured on seed 0: 1.41 mm; v1 without the sources gives 0.72 mm, so the
+    sources, not the white noise, set it (docs/errors.md)."""
+    r = lab_v2_run.scores["range"]
+    assert r["n"] >= 50
+    assert 0.7 * PAPER_SIGMA_MM <= r["sigma_mm"] <= 1.3 * PAPER_SIGMA_MM
+    assert "pose" in lab_v2_run.scores  # truth/pose present: drift is reported
