@@ -1,17 +1,20 @@
 """Compiled cone kernel (numba): the inverse sensor model applied to the cells of cones.
 
-Each cone visits only its own cells: for every grid row it computes the column span of the
-wedge ``|phi| <= beta`` intersected with the disc of the cone's outer radius (plus one guard
-cell each side), then tests each cell of that span exactly. Two passes per row:
+Each cone visits only its own cells: on the rows of its free sector it computes the column
+span of the wedge ``|phi| <= beta`` intersected with the disc of the free radius and trims
+it to the exact free cells (float64 tests); on the rows of its occupied bands it tests the
+cells of each band. Two passes per row:
 
-1. free cells, a branch-free loop that LLVM vectorises; the angle is
-   ``atan(|v| / u)`` in the beam frame, with the Cephes double-precision ``atan``
-   (relative error ~1e-16) written out so that it vectorises;
+1. free cells, a branch-free loop that LLVM vectorises: for ``beta <= 22.5 deg`` in
+   float32 (Cephes ``atanf`` of ``|v| / u`` in the beam frame, 512-bit vectors, the
+   hardware reciprocal estimate with a Newton step for the division, fused multiply-adds),
+   otherwise in float64 (Cephes ``atan``, written out so that it vectorises);
 2. the occupied bands ``|r - z_k| < alpha / 2`` (a few cells per row), scalar, with the
    same ``atan2``/``exp`` formula as :func:`ogm.sensor_model.inverse_sensor_model`.
 
 Rows of one cone are independent (a cone updates each cell at most once), so they run in
-``prange``; cones run in order. The result is bit-identical for any thread count.
+``prange``; every row applies the cones in order. The result is bit-identical for any
+thread count.
 """
 
 from __future__ import annotations
@@ -19,9 +22,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
+from numba.extending import intrinsic
 
-__all__ = ["apply_cones"]
+__all__ = ["apply_cones", "occupied_evidence", "shadow_limits", "block_distance"]
 
 _T3P8 = 2.41421356237309504880
 _MOREBITS = 6.123233995736765886130e-17
@@ -47,6 +51,47 @@ _Q0, _Q1, _Q2, _Q3, _Q4 = (
     4.853903996359136964868e2,
     1.945506571482613964425e2,
 )
+
+#: fastmath flags of the float32 free loops: fused multiply-adds (``contract``) and the
+#: reciprocal estimate for the division (``arcp``, ``afn``, and ``ninf``, which LLVM
+#: requires for it: every value in these loops is finite, the shadow limits too, see
+#: :func:`apply_cones`). No flag that reorders sums or assumes away NaNs.
+_FAST32 = {"contract", "arcp", "afn", "ninf"}
+#: Largest float32, the shadow limit of an unblocked bin inside the float32 loops.
+_F32_MAX = float(np.finfo(np.float32).max)
+
+
+@intrinsic
+def _simd_hints(typingctx):  # type: ignore[no-untyped-def, unused-ignore]
+    """LLVM attributes of the calling function (call it first; every array argument of
+    the caller must be a distinct buffer): prefer 512-bit vectors (LLVM's default on
+    AVX-512 CPUs is 256 bits; the float32 free loop is bound by the latency of its
+    dependency chain, so twice the lanes per instruction is ~1.5x), the hardware
+    reciprocal estimate with one Newton step for vector float32 division (relative error
+    ~1e-9 instead of 0.5 ulp), ``noalias`` pointer arguments (so that the gather of the
+    shadow limits vectorises: the row and the limits cannot overlap), and ``noinline`` so
+    that the attributes stay with the loop. Attributes a CPU does not support are ignored
+    by LLVM; if llvmlite ever refuses them, the loop is compiled without them (same
+    results up to float32 rounding)."""
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def, unused-ignore]
+        fn = builder.function
+        try:
+            fn.attributes.add("noinline")
+            for a in (
+                '"prefer-vector-width"="512"',
+                '"min-legal-vector-width"="512"',
+                '"reciprocal-estimates"="vec-divf:1"',
+            ):
+                set.add(fn.attributes, a)  # llvmlite validates only its enum attributes
+            for arg in fn.args[2:]:  # after numba's return and exception pointers
+                if arg.type.is_pointer:
+                    arg.add_attribute("noalias")
+        except Exception:  # pragma: no cover - other llvmlite versions
+            pass
+        return context.get_dummy_value()
+
+    return types.none(), codegen
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -122,6 +167,17 @@ def _is_free(
     return u > 0.0 and v <= u * tanb and r <= r_free
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _dx(ix: int, x0: float, res: float, ax: float) -> float:
+    """x of the centre of column ix relative to the apex (the one formula for it)."""
+    return x0 + (ix + 0.5) * res - ax
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _r(dx: float, dy: float) -> float:
+    return math.sqrt(dx * dx + dy * dy)
+
+
 @njit(cache=True, error_model="numpy")
 def _free_run_small(
     row: np.ndarray, c0: int, c1: int, x0: float, res: float, ax: float, dy: float,
@@ -145,41 +201,31 @@ def _free_run_small(
         seg[k] = np.float32(lmax if x > lmax else x)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, fastmath=_FAST32, error_model="numpy")
 def _free_run_f32(
-    row: np.ndarray, c0: int, c1: int, x0: float, res: float, ax: float, dy: float,
-    ct: float, st: float, beta: float, z_max: float, l_free: float, l0: float,
-    lmin: float, lmax: float,
+    row: np.ndarray, c0: int, c1: int, dx0: np.float32, rs: np.float32, dy: np.float32,
+    ct: np.float32, st: np.float32, k0: np.float32, kr: np.float32, kp: np.float32,
+    lo: np.float32, hi: np.float32,
 ) -> None:  # fmt: skip
-    """As :func:`_free_run_small` in float32 (twice the SIMD lanes) for
-    tan(beta) <= tan(pi/8): Cephes ``atanf`` polynomial (relative error ~2e-7). Which
-    cells are free is decided in float64 before; only the increment is float32."""
-    a = np.float32(-0.5 * l_free)
-    ib = np.float32(1.0 / beta)
-    iz = np.float32(1.0 / z_max)
-    zm = np.float32(z_max)
-    b = np.float32(beta)
-    l0f = np.float32(l0)
-    lo = np.float32(lmin)
-    hi = np.float32(lmax)
-    dx0 = np.float32(x0 + (c0 + 0.5) * res - ax)
-    rs = np.float32(res)
-    dyf = np.float32(dy)
-    ctf = np.float32(ct)
-    stf = np.float32(st)
-    dy2 = dyf * dyf
+    """Free increments on row[c0:c1+1] in float32 (all arguments float32), every cell
+    known free, for tan(beta) <= tan(pi/8): Cephes ``atanf`` polynomial (relative error
+    ~2e-7). Which cells are free is decided in float64 before; only the increment is
+    float32: ``l + k0 + kr r + kp |phi|`` clamped to ``[lo, hi]`` (see :func:`_free_plain`).
+    Cell k's x relative to the apex is ``dx0 + k rs``."""
+    _simd_hints()  # type: ignore[call-arg]
+    dy2 = dy * dy
+    dyst = dy * st
+    dyct = dy * ct
     seg = row[c0 : c1 + 1]  # 0-based view: no wraparound test, so LLVM vectorises
     for k in range(seg.shape[0]):
         dx = dx0 + np.float32(k) * rs
         r = np.sqrt(dx * dx + dy2)
-        u = dx * ctf + dyf * stf
-        w = dyf * ctf - dx * stf
+        u = dx * ct + dyst
+        w = dyct - dx * st
         x = (w if w >= np.float32(0.0) else -w) / u
         z = x * x
-        aphi = (
-            (((_F0 * z + _F1) * z + _F2) * z + _F3) * z
-        ) * x + x  # fmt: skip
-        v = seg[k] + (a * ((zm - r) * iz + (b - aphi) * ib) - l0f)
+        aphi = x + (x * z) * (_F3 + z * (_F2 + z * (_F1 + z * _F0)))
+        v = seg[k] + (k0 + kr * r + kp * aphi)
         v = lo if v < lo else v
         seg[k] = hi if v > hi else v
 
@@ -208,54 +254,77 @@ def _free_run(
 
 
 @njit(cache=True, error_model="numpy")
-def _free_run_f32_sh(
+def _free_plain(
     row: np.ndarray, c0: int, c1: int, x0: float, res: float, ax: float, dy: float,
-    ct: float, st: float, beta: float, z_max: float, l_free: float, l0: float,
-    lmin: float, lmax: float, rb: np.ndarray,
+    ct: float, st: float, beta: float, tanb: float, z_max: float, l_free: float, l0: float,
+    lmin: float, lmax: float,
+) -> None:  # fmt: skip
+    """Free increments on the cells c0..c1 of a row, all known free."""
+    if tanb <= _TAN_PI_8:
+        # l + a ((z_max - r) / z_max + (beta - |phi|) / beta) - l0, a = -l_free / 2,
+        # = l + (2 a - l0) - (a / z_max) r - (a / beta) |phi|
+        a = -0.5 * l_free
+        _free_run_f32(
+            row, c0, c1, np.float32(_dx(c0, x0, res, ax)), np.float32(res), np.float32(dy),
+            np.float32(ct), np.float32(st), np.float32(2.0 * a - l0), np.float32(-a / z_max),
+            np.float32(-a / beta), np.float32(lmin), np.float32(lmax),
+        )  # fmt: skip
+    elif tanb <= 0.66:
+        _free_run_small(row, c0, c1, x0, res, ax, dy, ct, st, beta, z_max, l_free, l0,
+                        lmin, lmax)  # fmt: skip
+    else:
+        _free_run(row, c0, c1, x0, res, ax, dy, ct, st, beta, z_max, l_free, l0, lmin, lmax)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _range_q(tab_c: np.ndarray, which: int, a: int, b: int) -> float:
+    """Minimum (which 0) or maximum (1) of the limits of bins a..b from the sparse table."""
+    j = _levels(b - a + 1) - 1
+    u = tab_c[which, j, a]
+    v = tab_c[which, j, b - (1 << j) + 1]
+    if which == 0:
+        return min(u, v)
+    return max(u, v)
+
+
+@njit(cache=True, fastmath=_FAST32, error_model="numpy")
+def _free_run_f32_sh(
+    row: np.ndarray, c0: int, c1: int, dx0: np.float32, rs: np.float32, dy: np.float32,
+    ct: np.float32, st: np.float32, k0: np.float32, kr: np.float32, kp: np.float32,
+    lo: np.float32, hi: np.float32, b: np.float32, kb: np.float32, rb: np.ndarray,
 ) -> int:  # fmt: skip
-    """As :func:`_free_run_f32`, but a cell is updated only if ``r <= rb[bin]``, the shadow
-    limit of the ray bin of its angle phi (``rb.size`` bins of equal width across
-    ``[-beta, beta]``; phi from the same float32 ``atanf``). Branch-free (a select and
-    a gather). Returns the cells updated."""
-    a = np.float32(-0.5 * l_free)
-    ib = np.float32(1.0 / beta)
-    iz = np.float32(1.0 / z_max)
-    zm = np.float32(z_max)
-    b = np.float32(beta)
-    l0f = np.float32(l0)
-    lo = np.float32(lmin)
-    hi = np.float32(lmax)
-    dx0 = np.float32(x0 + (c0 + 0.5) * res - ax)
-    rs = np.float32(res)
-    dyf = np.float32(dy)
-    ctf = np.float32(ct)
-    stf = np.float32(st)
-    dy2 = dyf * dyf
-    nb = rb.shape[0]
-    kb = np.float32(nb / (2.0 * beta))
+    """As :func:`_free_run_f32`, but a cell is updated only if ``r <= rb[bin]``, the
+    shadow limit of the ray bin of its angle phi (``rb.size`` bins of equal width across
+    ``[-b, b]``, ``kb = rb.size / (2 b)``; phi from the same float32 ``atanf``).
+    Branch-free (a select and a gather). ``rb`` finite (``_F32_MAX`` for unblocked bins).
+    Returns the cells updated."""
+    _simd_hints()  # type: ignore[call-arg]
+    dy2 = dy * dy
+    dyst = dy * st
+    dyct = dy * ct
+    last = np.uint32(rb.shape[0] - 1)
     seg = row[c0 : c1 + 1]
-    cnt = 0
+    cnt = np.int32(0)  # 32-bit lanes throughout, so that the loop runs 16 cells a vector
     for k in range(seg.shape[0]):
         dx = dx0 + np.float32(k) * rs
         r = np.sqrt(dx * dx + dy2)
-        u = dx * ctf + dyf * stf
-        w = dyf * ctf - dx * stf
+        u = dx * ct + dyst
+        w = dyct - dx * st
         x = (w if w >= np.float32(0.0) else -w) / u
         z = x * x
-        aphi = (
-            (((_F0 * z + _F1) * z + _F2) * z + _F3) * z
-        ) * x + x  # fmt: skip
+        aphi = x + (x * z) * (_F3 + z * (_F2 + z * (_F1 + z * _F0)))
         phi = aphi if w >= np.float32(0.0) else -aphi
-        bi = int((phi + b) * kb)
-        bi = 0 if bi < 0 else (nb - 1 if bi > nb - 1 else bi)
+        t = (phi + b) * kb
+        bi = np.uint32(t if t > np.float32(0.0) else np.float32(0.0))  # unsigned: no
+        bi = bi if bi < last else last  # negative-index wraparound in the gather
         old = seg[k]
-        v = old + (a * ((zm - r) * iz + (b - aphi) * ib) - l0f)
+        v = old + (k0 + kr * r + kp * aphi)
         v = lo if v < lo else v
         v = hi if v > hi else v
         free = r <= rb[bi]
         seg[k] = v if free else old
-        cnt += 1 if free else 0
-    return cnt
+        cnt += np.int32(1) if free else np.int32(0)
+    return int(cnt)
 
 
 @njit(cache=True, error_model="numpy")
@@ -293,110 +362,59 @@ def _free_run_sh(
     return cnt
 
 
-#: Largest interval of a free run that the shadowed loop tests cell by cell.
-_CHUNK = 32
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _range_q(tab_c: np.ndarray, which: int, a: int, b: int) -> float:
-    """Minimum (which 0) or maximum (1) of the limits of bins a..b from the sparse table."""
-    j = _levels(b - a + 1) - 1
-    u = tab_c[which, j, a]
-    v = tab_c[which, j, b - (1 << j) + 1]
-    if which == 0:
-        return min(u, v)
-    return max(u, v)
-
-
-@njit(cache=True, error_model="numpy")
-def _free_plain(
-    row: np.ndarray, c0: int, c1: int, x0: float, res: float, ax: float, dy: float,
-    ct: float, st: float, beta: float, tanb: float, z_max: float, l_free: float, l0: float,
-    lmin: float, lmax: float,
-) -> None:  # fmt: skip
-    if tanb <= _TAN_PI_8:
-        _free_run_f32(row, c0, c1, x0, res, ax, dy, ct, st, beta, z_max, l_free, l0,
-                      lmin, lmax)  # fmt: skip
-    elif tanb <= 0.66:
-        _free_run_small(row, c0, c1, x0, res, ax, dy, ct, st, beta, z_max, l_free, l0,
-                        lmin, lmax)  # fmt: skip
-    else:
-        _free_run(row, c0, c1, x0, res, ax, dy, ct, st, beta, z_max, l_free, l0, lmin, lmax)
-
-
 @njit(cache=True, error_model="numpy")
 def _free_shadowed(
     row: np.ndarray, c0: int, c1: int, x0: float, res: float, ax: float, dy: float,
-    th: float, ct: float, st: float, beta: float, tanb: float, z_max: float, l_free: float,
-    l0: float, lmin: float, lmax: float, tab_c: np.ndarray, nb: int, stack: np.ndarray,
+    ct: float, st: float, beta: float, tanb: float, z_max: float, l_free: float,
+    l0: float, lmin: float, lmax: float, rb: np.ndarray, lim_min: float, lim_max: float,
 ) -> int:  # fmt: skip
-    """The free run row[c0:c1+1] with shadowing; returns the cells updated. ``stack``:
-    (>= 2, 2) int64 scratch (allocated once per row by the caller).
-
-    Intervals of the run, from the whole run down by halving to ``_CHUNK`` cells: the bins
-    of an interval lie between those of its end cells (phi is monotonic along a row),
-    widened by one bin each side (more than the float32 angle error); r over it lies
-    between its minimum and maximum. If r_max <= the smallest limit of those bins, every
-    cell is free: the vectorised loop of the unshadowed kernel; if r_min > the largest
-    limit, none is (skipped); otherwise halve, and at ``_CHUNK`` cells or fewer the
-    per-cell loop (gather of the limit of each cell's bin). The result is the per-cell
-    rule ``r <= limit[bin(phi)]`` everywhere (the margins, 1e-6 relative, exceed the
-    rounding of r)."""
-    kb = nb / (2.0 * beta)
-    cnt = 0
-    stack[0, 0], stack[0, 1] = c0, c1
-    top = 1
-    while top > 0:
-        top -= 1
-        a, b = stack[top, 0], stack[top, 1]
-        dxa = x0 + (a + 0.5) * res - ax
-        dxb = x0 + (b + 0.5) * res - ax
-        ra = math.sqrt(dxa * dxa + dy * dy)
-        rb_ = math.sqrt(dxb * dxb + dy * dy)
-        ba = int((_wrap(math.atan2(dy, dxa) - th) + beta) * kb)
-        bb = int((_wrap(math.atan2(dy, dxb) - th) + beta) * kb)
-        lo_b = max(0, min(ba, bb) - 1)
-        hi_b = min(nb - 1, max(ba, bb) + 1)
-        r_hi = max(ra, rb_)
-        if r_hi * (1.0 + 1e-6) <= _range_q(tab_c, 0, lo_b, hi_b):
-            _free_plain(row, a, b, x0, res, ax, dy, ct, st, beta, tanb, z_max, l_free, l0,
-                        lmin, lmax)  # fmt: skip
-            cnt += b - a + 1
-            continue
-        r_lo = abs(dy) if dxa <= 0.0 <= dxb else min(ra, rb_)
-        if r_lo * (1.0 - 1e-6) > _range_q(tab_c, 1, lo_b, hi_b):
-            continue
-        if b - a + 1 > _CHUNK and top + 2 <= stack.shape[0]:
-            m = (a + b) // 2
-            stack[top, 0], stack[top, 1] = m + 1, b  # right half after the left one
-            stack[top + 1, 0], stack[top + 1, 1] = a, m
-            top += 2
-            continue
-        rbins = tab_c[0, 0, :nb]
-        if tanb <= _TAN_PI_8:
-            cnt += _free_run_f32_sh(row, a, b, x0, res, ax, dy, ct, st, beta, z_max, l_free,
-                                    l0, lmin, lmax, rbins)  # fmt: skip
-        else:
-            cnt += _free_run_sh(row, a, b, x0, res, ax, dy, ct, st, beta, z_max, l_free, l0,
-                                lmin, lmax, rbins, tanb <= 0.66)  # fmt: skip
-    return cnt
+    """The free run row[c0:c1+1] with shadowing (limits ``rb``, their minimum and
+    maximum); returns the cells updated. If the farthest cell of the run (r is convex
+    along a row: an end) is within every limit, the plain vectorised loop; if the nearest
+    is beyond every limit, nothing; otherwise the per-cell loop (one gather per cell).
+    Bins are ~1 cell wide at the cone's reach (``nk``), so splitting a run by bins would
+    cost as much as testing each cell; the per-cell loop is vectorised."""
+    dxa = _dx(c0, x0, res, ax)
+    dxb = _dx(c1, x0, res, ax)
+    ra, rb_ = _r(dxa, dy), _r(dxb, dy)
+    if max(ra, rb_) * (1.0 + 1e-6) <= lim_min:
+        _free_plain(row, c0, c1, x0, res, ax, dy, ct, st, beta, tanb, z_max, l_free, l0,
+                    lmin, lmax)  # fmt: skip
+        return c1 - c0 + 1
+    r_lo = abs(dy) if dxa <= 0.0 <= dxb else min(ra, rb_)
+    if r_lo * (1.0 - 1e-6) > lim_max:
+        return 0
+    if tanb <= _TAN_PI_8:
+        a = -0.5 * l_free
+        return _free_run_f32_sh(
+            row, c0, c1, np.float32(dxa), np.float32(res), np.float32(dy), np.float32(ct),
+            np.float32(st), np.float32(2.0 * a - l0), np.float32(-a / z_max),
+            np.float32(-a / beta), np.float32(lmin), np.float32(lmax), np.float32(beta),
+            np.float32(rb.shape[0] / (2.0 * beta)), rb,
+        )  # fmt: skip
+    return _free_run_sh(row, c0, c1, x0, res, ax, dy, ct, st, beta, z_max, l_free, l0,
+                        lmin, lmax, rb, tanb <= 0.66)  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy")
 def _occ_row(
-    row: np.ndarray, dy: float, nx: int, x0: float, res: float, ax: float, th: float,
-    u1x: float, u1y: float, u2x: float, u2y: float, ez_c: np.ndarray, beta: float, h: float,
-    inv2s2: float, l_occ: float, l0: float, lmin: float, lmax: float, evidence: bool,
+    row: np.ndarray, iy: int, dy: float, nx: int, x0: float, res: float, ax: float,
+    th: float, u1x: float, u1y: float, u2x: float, u2y: float, ez_c: np.ndarray,
+    brows_c: np.ndarray, beta: float, h: float, inv2s2: float, l_occ: float, l0: float,
+    lmin: float, lmax: float, evidence: bool,
 ) -> int:  # fmt: skip
     """Occupied bands ``|r - z_k| < alpha / 2`` of one cone on one row (a few cells),
-    scalar float64 with ``atan2``/``exp``, the reference's formula. ``evidence``: add the
-    bare increment (no ``l0``, no clamping), for the shadow evidence grid."""
+    scalar float64 with ``atan2``/``exp``, the reference's formula; band k only on its
+    rows ``brows_c[k]``. ``evidence``: add the bare increment (no ``l0``, no clamping),
+    for the shadow evidence grid."""
     kmax = ez_c.shape[0]
     n_row = 0
     for k in range(kmax):
         zk = ez_c[k]
         if not zk < np.inf:
             break
+        if iy < brows_c[k, 0] or iy > brows_c[k, 1]:
+            continue
         lo, hi = _span(dy, zk + h, u1x, u1y, u2x, u2y)
         if hi < lo:
             continue
@@ -439,9 +457,64 @@ def _occ_row(
     return n_row
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _sector_rows(
+    ay: float,
+    th: float,
+    beta: float,
+    r_in: float,
+    r_out: float,
+    y0: float,
+    res: float,
+    ny: int,
+) -> tuple[int, int]:
+    """Rows (with one guard row each side) whose centres can hold cells of the annular
+    sector ``r_in <= r <= r_out``, ``|phi| <= beta`` around the apex; (1, 0) if none. y
+    is linear in r along a ray, and on an arc extreme at its ends or at phi = +-pi/2."""
+    if not r_out > 0.0:
+        return 1, 0
+    lo, hi = ay, ay
+    if r_in > 0.0:
+        lo, hi = np.inf, -np.inf
+    for r in (r_in, r_out):
+        for a in (th - beta, th + beta):
+            y = ay + r * math.sin(a)
+            lo, hi = min(lo, y), max(hi, y)
+        if abs(_wrap(0.5 * math.pi - th)) <= beta:
+            hi = max(hi, ay + r)
+            lo = min(lo, ay + r)
+        if abs(_wrap(-0.5 * math.pi - th)) <= beta:
+            lo = min(lo, ay - r)
+            hi = max(hi, ay - r)
+    r0 = max(0, int(math.ceil((lo - y0) / res - 0.5)) - 1)
+    r1 = min(ny - 1, int(math.floor((hi - y0) / res - 0.5)) + 1)
+    return r0, r1
+
+
+@njit(cache=True, error_model="numpy")
+def _band_rows(
+    cy: np.ndarray, ctheta: np.ndarray, ez: np.ndarray, beta: float, h: float, y0: float,
+    res: float, ny: int,
+) -> np.ndarray:  # fmt: skip
+    """(n, K, 2) rows of each cone's occupied band k (``ez[c, k] +- h``)."""
+    n, kmax = ez.shape
+    out = np.empty((n, kmax, 2), dtype=np.int64)
+    for c in range(n):
+        for k in range(kmax):
+            z = ez[c, k]
+            if z < np.inf:
+                out[c, k, 0], out[c, k, 1] = _sector_rows(
+                    cy[c], ctheta[c], beta, max(0.0, z - h), z + h, y0, res, ny
+                )
+            else:
+                out[c, k, 0], out[c, k, 1] = 1, 0
+    return out
+
+
 @njit(cache=True, error_model="numpy")
 def _row(
     row: np.ndarray,
+    iy: int,
     dy: float,
     nx: int,
     x0: float,
@@ -455,6 +528,8 @@ def _row(
     u2x: float,
     u2y: float,
     ez_c: np.ndarray,
+    brows_c: np.ndarray,
+    free_row: bool,
     r_free: float,
     beta: float,
     tanb: float,
@@ -467,37 +542,38 @@ def _row(
     lmin: float,
     lmax: float,
     shadow: bool,
-    tab_c: np.ndarray,
+    lim_c: np.ndarray,
     nb: int,
-    stack: np.ndarray,
+    lim_min: float,
 ) -> int:
     """Apply one cone to one grid row; return the cells updated.
 
-    ``shadow``: a free cell at angle phi is updated only if ``r <= limit[bin(phi)]`` (the
-    cone's shadow limits, ``nb`` bins across ``[-beta, beta]``, sparse tables ``tab_c``
-    of :func:`shadow_limits`); ``r_free`` is then at most the largest limit."""
+    ``shadow``: a free cell is updated only if ``r <= limit[bin]`` (the cone's shadow
+    limits ``lim_c[:nb]``, ``nb`` bins across ``[-beta, beta]``, finite, ``lim_min`` their
+    minimum); ``r_free`` is then at most the largest limit."""
     n_row = 0
     # pass 1: free cells (one contiguous run per row: wedge and disc are convex)
-    lo, hi = _span(dy, max(r_free, 0.0), u1x, u1y, u2x, u2y)
-    if r_free > 0.0 and hi >= lo:
-        c0 = max(0, int(math.ceil((ax + lo - x0) / res - 0.5)) - 1)
-        c1 = min(nx - 1, int(math.floor((ax + hi - x0) / res - 0.5)) + 1)
-        while c0 <= c1 and not _is_free(c0, x0, res, ax, dy, ct, st, tanb, r_free):
-            c0 += 1
-        while c1 >= c0 and not _is_free(c1, x0, res, ax, dy, ct, st, tanb, r_free):
-            c1 -= 1
-        if c1 >= c0:
-            if shadow:
-                n_row += _free_shadowed(row, c0, c1, x0, res, ax, dy, th, ct, st, beta, tanb,
-                                        z_max, l_free, l0, lmin, lmax, tab_c, nb,
-                                        stack)  # fmt: skip
-            else:
-                _free_plain(row, c0, c1, x0, res, ax, dy, ct, st, beta, tanb, z_max, l_free,
-                            l0, lmin, lmax)  # fmt: skip
-                n_row += c1 - c0 + 1
+    if free_row:
+        lo, hi = _span(dy, r_free, u1x, u1y, u2x, u2y)
+        if hi >= lo:
+            c0 = max(0, int(math.ceil((ax + lo - x0) / res - 0.5)) - 1)
+            c1 = min(nx - 1, int(math.floor((ax + hi - x0) / res - 0.5)) + 1)
+            while c0 <= c1 and not _is_free(c0, x0, res, ax, dy, ct, st, tanb, r_free):
+                c0 += 1
+            while c1 >= c0 and not _is_free(c1, x0, res, ax, dy, ct, st, tanb, r_free):
+                c1 -= 1
+            if c1 >= c0:
+                if shadow:
+                    n_row += _free_shadowed(row, c0, c1, x0, res, ax, dy, ct, st, beta,
+                                            tanb, z_max, l_free, l0, lmin, lmax,
+                                            lim_c[:nb], lim_min, r_free)  # fmt: skip
+                else:
+                    _free_plain(row, c0, c1, x0, res, ax, dy, ct, st, beta, tanb, z_max,
+                                l_free, l0, lmin, lmax)  # fmt: skip
+                    n_row += c1 - c0 + 1
     # pass 2: occupied bands
-    n_row += _occ_row(row, dy, nx, x0, res, ax, th, u1x, u1y, u2x, u2y, ez_c, beta, h,
-                      inv2s2, l_occ, l0, lmin, lmax, False)  # fmt: skip
+    n_row += _occ_row(row, iy, dy, nx, x0, res, ax, th, u1x, u1y, u2x, u2y, ez_c, brows_c,
+                      beta, h, inv2s2, l_occ, l0, lmin, lmax, False)  # fmt: skip
     return n_row
 
 
@@ -536,7 +612,7 @@ def apply_cones(
 
     ``shadow``: reflector shadowing; ``tab`` and ``nk`` are the shadow limits of
     :func:`shadow_limits` (``nk[c]`` ray bins), and a free cell of cone c is updated only
-    if ``r <= tab[c, 0, 0, bin(phi)]``. Without shadowing pass ``tab`` of shape
+    if ``r <= tab[c, 0, 0, bin]``. Without shadowing pass ``tab`` of shape
     (n_cones, 2, 1, 1) and any ``nk``.
     """
     ny, nx = grid.shape
@@ -545,26 +621,38 @@ def apply_cones(
     inv2s2 = 1.0 / (2.0 * sigma * sigma)
     kmax = ez.shape[1]
     n = cx.shape[0]
-    # per-cone constants: cos/sin of the axis and of both wedge edges, radii, row range
-    geo = np.empty((n, 9))
-    rows = np.empty((n, 2), dtype=np.int64)
+    # per-cone constants: cos/sin of the axis and of both wedge edges, radii, row ranges
+    geo = np.empty((n, 10))
+    rows = np.empty((n, 4), dtype=np.int64)  # all rows, free-sector rows
+    brows = _band_rows(cy, ctheta, ez, beta, h, y0, res, ny)
+    # the limits for the float32 loops (compiled assuming finite values): inf -> f32 max,
+    # the same decisions since every r is smaller
+    lims = np.empty((n, tab.shape[3]), dtype=np.float32)
+    for c in range(n):
+        for k in range(tab.shape[3]):
+            lims[c, k] = min(tab[c, 0, 0, k], _F32_MAX)
     for c in range(n):
         ay, th = cy[c], ctheta[c]
         z1 = ez[c, 0] if kmax > 0 else np.inf
-        r_out = min(z_max, z1 + h) if z1 < np.inf else r_noecho
-        for k in range(kmax):
-            if ez[c, k] < np.inf:
-                r_out = max(r_out, ez[c, k] + h)
         geo[c, 0], geo[c, 1] = math.cos(th), math.sin(th)
         geo[c, 2], geo[c, 3] = math.cos(th - beta), math.sin(th - beta)
         geo[c, 4], geo[c, 5] = math.cos(th + beta), math.sin(th + beta)
         geo[c, 6] = z1
         geo[c, 7] = ez[c, 1] if kmax > 1 else np.inf
         geo[c, 8] = z1 - h if z1 < np.inf else r_noecho  # free pass: 0 < r <= this
+        geo[c, 9] = np.inf
         if shadow:
             geo[c, 8] = min(geo[c, 8], _range_q(tab[c], 1, 0, nk[c] - 1))
-        rows[c, 0] = max(0, int(math.floor((ay - r_out - y0) / res)) - 1)
-        rows[c, 1] = min(ny - 1, int(math.floor((ay + r_out - y0) / res)) + 1)
+            geo[c, 9] = _range_q(tab[c], 0, 0, nk[c] - 1)
+        rows[c, 2], rows[c, 3] = _sector_rows(ay, th, beta, 0.0, geo[c, 8], y0, res, ny)
+        rows[c, 0], rows[c, 1] = rows[c, 2], rows[c, 3]
+        for k in range(kmax):
+            if brows[c, k, 1] >= brows[c, k, 0]:
+                if rows[c, 1] < rows[c, 0]:
+                    rows[c, 0], rows[c, 1] = brows[c, k, 0], brows[c, k, 1]
+                else:
+                    rows[c, 0] = min(rows[c, 0], brows[c, k, 0])
+                    rows[c, 1] = max(rows[c, 1], brows[c, k, 1])
     # One parallel region over rows; each row applies every cone in order, so each cell
     # sees its updates in cone order whatever the thread count (bit-identical results).
     # Rows are visited in a scattered order (stride coprime to ny) to balance the static
@@ -579,15 +667,16 @@ def apply_cones(
         iy = (i * stride) % ny
         yc = y0 + (iy + 0.5) * res
         row = grid[iy]
-        stack = np.empty((64, 2), dtype=np.int64)  # scratch of _free_shadowed
         acc = 0
         for c in range(n):
             if iy < rows[c, 0] or iy > rows[c, 1]:
                 continue
+            free_row = iy >= rows[c, 2] and iy <= rows[c, 3]
             acc += _row(
-                row, yc - cy[c], nx, x0, res, cx[c], ctheta[c], geo[c, 0], geo[c, 1],
-                geo[c, 2], geo[c, 3], geo[c, 4], geo[c, 5], ez[c], geo[c, 8], beta, tanb,
-                z_max, h, inv2s2, l_occ, l_free, l0, lmin, lmax, shadow, tab[c], nk[c], stack,
+                row, iy, yc - cy[c], nx, x0, res, cx[c], ctheta[c], geo[c, 0], geo[c, 1],
+                geo[c, 2], geo[c, 3], geo[c, 4], geo[c, 5], ez[c], brows[c],
+                free_row, geo[c, 8], beta, tanb, z_max, h, inv2s2,
+                l_occ, l_free, l0, lmin, lmax, shadow, lims[c], nk[c], geo[c, 9],
             )  # fmt: skip
         counts[iy] = acc
     return counts.sum()
@@ -611,32 +700,32 @@ def occupied_evidence(
     n = cx.shape[0]
     geo = np.empty((n, 4))
     rows = np.empty((n, 2), dtype=np.int64)
+    brows = _band_rows(cy, ctheta, ez, beta, h, y0, res, ny)
     for c in range(n):
         th = ctheta[c]
-        r_out = 0.0
-        for k in range(kmax):
-            if ez[c, k] < np.inf:
-                r_out = max(r_out, ez[c, k] + h)
         geo[c, 0], geo[c, 1] = math.cos(th - beta), math.sin(th - beta)
         geo[c, 2], geo[c, 3] = math.cos(th + beta), math.sin(th + beta)
-        if r_out == 0.0:
-            rows[c, 0], rows[c, 1] = 1, 0
-        else:
-            rows[c, 0] = max(0, int(math.floor((cy[c] - r_out - y0) / res)) - 1)
-            rows[c, 1] = min(ny - 1, int(math.floor((cy[c] + r_out - y0) / res)) + 1)
+        rows[c, 0], rows[c, 1] = 1, 0
+        for k in range(kmax):
+            if brows[c, k, 1] >= brows[c, k, 0]:
+                if rows[c, 1] < rows[c, 0]:
+                    rows[c, 0], rows[c, 1] = brows[c, k, 0], brows[c, k, 1]
+                else:
+                    rows[c, 0] = min(rows[c, 0], brows[c, k, 0])
+                    rows[c, 1] = max(rows[c, 1], brows[c, k, 1])
     for iy in prange(ny):
         yc = y0 + (iy + 0.5) * res
         row = ev[iy]
         for c in range(n):
             if iy < rows[c, 0] or iy > rows[c, 1]:
                 continue
-            _occ_row(row, yc - cy[c], nx, x0, res, cx[c], ctheta[c], geo[c, 0], geo[c, 1],
-                     geo[c, 2], geo[c, 3], ez[c], beta, h, inv2s2, l_occ, 0.0, 0.0, 0.0,
-                     True)  # fmt: skip
+            _occ_row(row, iy, yc - cy[c], nx, x0, res, cx[c], ctheta[c], geo[c, 0],
+                     geo[c, 1], geo[c, 2], geo[c, 3], ez[c], brows[c], beta, h, inv2s2,
+                     l_occ, 0.0, 0.0, 0.0, True)  # fmt: skip
 
 
-#: Side of the evidence blocks (cells) whose maximum lets a shadow ray skip a block.
-SHADOW_BLOCK = 8
+#: Side (cells) of the blocks of :func:`block_distance`.
+SHADOW_BLOCK = 4
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -649,8 +738,57 @@ def _levels(k: int) -> int:
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
+def block_distance(ev: np.ndarray, thr: float) -> np.ndarray:
+    """Chessboard distance, in blocks of ``SHADOW_BLOCK`` x ``SHADOW_BLOCK`` cells (capped
+    at 255), from each block to the nearest block holding a cell with ``ev >= thr``
+    (uint8; 0 for such a block). A sample in a block at distance d >= 2 has no such cell
+    within ``(d - 1) SHADOW_BLOCK`` cells in x and in y, which lets a shadow ray skip
+    that far (:func:`shadow_limits`)."""
+    b = SHADOW_BLOCK
+    ny, nx = ev.shape
+    by, bx = -(-ny // b), -(-nx // b)
+    d = np.empty((by, bx), dtype=np.uint8)
+    for i in prange(by):
+        for j in range(bx):
+            hit = False
+            for iy in range(i * b, min(ny, i * b + b)):
+                for ix in range(j * b, min(nx, j * b + b)):
+                    hit = hit or ev[iy, ix] >= thr
+            d[i, j] = 0 if hit else 255
+    for i in range(by):  # forward sweep: neighbours above and to the left
+        for j in range(bx):
+            v = np.int64(d[i, j])
+            if j > 0:
+                v = min(v, d[i, j - 1] + 1)
+            if i > 0:
+                v = min(v, d[i - 1, j] + 1)
+                if j > 0:
+                    v = min(v, d[i - 1, j - 1] + 1)
+                if j < bx - 1:
+                    v = min(v, d[i - 1, j + 1] + 1)
+            d[i, j] = v
+    for i in range(by - 1, -1, -1):  # backward sweep: below and to the right
+        for j in range(bx - 1, -1, -1):
+            v = np.int64(d[i, j])
+            if j < bx - 1:
+                v = min(v, d[i, j + 1] + 1)
+            if i < by - 1:
+                v = min(v, d[i + 1, j] + 1)
+                if j > 0:
+                    v = min(v, d[i + 1, j - 1] + 1)
+                if j < bx - 1:
+                    v = min(v, d[i + 1, j + 1] + 1)
+            d[i, j] = v
+    return d
+
+
+#: Rays of one cone marched together (independent dependency chains overlap).
+_RAY_GROUP = 8
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
 def shadow_limits(
-    ev: np.ndarray, emax: np.ndarray, x0: float, y0: float, res: float, cx: np.ndarray,
+    ev: np.ndarray, dist: np.ndarray, x0: float, y0: float, res: float, cx: np.ndarray,
     cy: np.ndarray, ctheta: np.ndarray, r_free: np.ndarray, beta: float, h: float,
     thr: float, k_cap: int,
 ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
@@ -665,9 +803,10 @@ def shadow_limits(
 
     ``nk[c] = ceil(2 beta R / res)`` clipped to ``[8, k_cap]``, R the marched reach
     (``r_free + h``, at most the farthest grid corner): neighbouring rays are at most one
-    cell apart at the reach unless capped. ``emax`` is the maximum of ``ev`` over the
-    3 x 3 blocks of ``SHADOW_BLOCK`` cells around each block: a stride of samples whose
-    first lies in a block with ``emax < thr`` is skipped (same result as testing each).
+    cell apart at the reach unless capped. ``dist`` is :func:`block_distance` of ``ev``: from
+    a sample in a block at distance d >= 2 the next ``2 (d - 1) SHADOW_BLOCK - 1`` samples
+    (less than ``(d - 1) SHADOW_BLOCK`` cells on) cannot hold such a cell and are skipped
+    (the same result as testing each sample). ``_RAY_GROUP`` rays are marched together.
 
     Returns ``tab`` (n, 2, L, k_cap) float32, sparse tables of the limits: ``tab[c, 0, j,
     k]`` the minimum and ``tab[c, 1, j, k]`` the maximum of bins ``k .. k + 2^j - 1``
@@ -680,6 +819,9 @@ def shadow_limits(
     n_lev = _levels(k_cap)
     tab = np.zeros((n, 2, n_lev, k_cap), dtype=np.float32)
     nk = np.ones(n, dtype=np.int64)
+    bs = SHADOW_BLOCK
+    step = 0.5 * res
+    g_n = _RAY_GROUP
     for c in prange(n):
         ax, ay, rf = cx[c], cy[c], r_free[c]
         if not rf > 0.0:
@@ -692,57 +834,56 @@ def shadow_limits(
         kc = min(k_cap, max(8, int(math.ceil(2.0 * beta * reach / res))))
         nk[c] = kc
         dphi = 2.0 * beta / kc
-        for k in range(kc):
-            ang = ctheta[c] - beta + (k + 0.5) * dphi
-            ux, uy = math.cos(ang), math.sin(ang)
-            t0, t1 = 0.0, reach
-            if ux != 0.0:
-                ta, tb = (x0 - ax) / ux, (gx1 - ax) / ux
-                t0, t1 = max(t0, min(ta, tb)), min(t1, max(ta, tb))
-            elif not x0 <= ax < gx1:
-                t1 = -1.0
-            if uy != 0.0:
-                ta, tb = (y0 - ay) / uy, (gy1 - ay) / uy
-                t0, t1 = max(t0, min(ta, tb)), min(t1, max(ta, tb))
-            elif not y0 <= ay < gy1:
-                t1 = -1.0
-            lim = np.inf  # unblocked: the float64 free test of the row span decides
-            if t1 >= t0:
+        uxs = np.empty(g_n)
+        uys = np.empty(g_n)
+        js = np.empty(g_n, dtype=np.int64)
+        j1s = np.empty(g_n, dtype=np.int64)
+        lims = np.empty(g_n)
+        for k0 in range(0, kc, g_n):
+            g_m = min(g_n, kc - k0)
+            for g in range(g_m):
+                ang = ctheta[c] - beta + (k0 + g + 0.5) * dphi
+                ux, uy = math.cos(ang), math.sin(ang)
+                t0, t1 = 0.0, reach
+                if ux != 0.0:
+                    ta, tb = (x0 - ax) / ux, (gx1 - ax) / ux
+                    t0, t1 = max(t0, min(ta, tb)), min(t1, max(ta, tb))
+                elif not x0 <= ax < gx1:
+                    t1 = -1.0
+                if uy != 0.0:
+                    ta, tb = (y0 - ay) / uy, (gy1 - ay) / uy
+                    t0, t1 = max(t0, min(ta, tb)), min(t1, max(ta, tb))
+                elif not y0 <= ay < gy1:
+                    t1 = -1.0
+                uxs[g], uys[g] = ux, uy
+                lims[g] = np.inf  # unblocked: the float64 free test of the row span decides
                 # samples every half cell from one cell out: s = j * res / 2, j >= 2
-                step = 0.5 * res
-                stride = 2 * SHADOW_BLOCK
-                j = max(2, int(math.ceil(t0 / step)))
-                j1 = int(math.floor(t1 / step))
-                # strides of 2 * SHADOW_BLOCK samples: if the 3 x 3 blocks around the first
-                # sample's block are all below thr (emax is dilated), so are the cells of
-                # the stride's samples, which lie within SHADOW_BLOCK - 1/2 cells of it;
-                # a fixed stride keeps the next test independent of this one's load
-                while j <= j1:
-                    sj = j * step
-                    ix = int(math.floor((ax + sj * ux - x0) / res))
-                    iy = int(math.floor((ay + sj * uy - y0) / res))
-                    if (
-                        0 <= ix < nx
-                        and 0 <= iy < ny
-                        and emax[iy // SHADOW_BLOCK, ix // SHADOW_BLOCK] < thr
-                    ):
-                        j += stride
+                js[g] = max(2, int(math.ceil(t0 / step)))
+                j1s[g] = int(math.floor(t1 / step)) if t1 >= t0 else -1
+            live = True
+            while live:
+                live = False
+                for g in range(g_m):
+                    j = js[g]
+                    if j > j1s[g]:
                         continue
-                    hit = False
-                    for jj in range(j, min(j + stride, j1 + 1)):
-                        sj = jj * step
-                        ix = int(math.floor((ax + sj * ux - x0) / res))
-                        iy = int(math.floor((ay + sj * uy - y0) / res))
-                        if 0 <= ix < nx and 0 <= iy < ny and ev[iy, ix] >= thr:
+                    live = True
+                    sj = j * step
+                    ix = int(math.floor((ax + sj * uxs[g] - x0) / res))
+                    iy = int(math.floor((ay + sj * uys[g] - y0) / res))
+                    nxt = j + 1
+                    if 0 <= ix < nx and 0 <= iy < ny:
+                        d = np.int64(dist[iy // bs, ix // bs])
+                        if d >= 2:
+                            nxt = j + 2 * (d - 1) * bs - 1
+                        elif ev[iy, ix] >= thr:
                             if sj - h < rf:
-                                lim = sj - h
-                            hit = True
-                            break
-                    if hit:
-                        break
-                    j += stride
-            tab[c, 0, 0, k] = np.float32(lim)
-            tab[c, 1, 0, k] = np.float32(lim)
+                                lims[g] = sj - h
+                            nxt = j1s[g] + 1
+                    js[g] = nxt
+            for g in range(g_m):
+                tab[c, 0, 0, k0 + g] = np.float32(lims[g])
+                tab[c, 1, 0, k0 + g] = np.float32(lims[g])
         for lv in range(1, _levels(kc)):
             w = 1 << (lv - 1)
             for k in range(kc - 2 * w + 1):

@@ -167,12 +167,18 @@ def occupied_evidence(grid: GridSpec, cones: Cones, params: MappingParams) -> np
 
 
 def shadow_limits(
-    evidence: np.ndarray, grid: GridSpec, cones: Cones, params: MappingParams
+    evidence: np.ndarray,
+    grid: GridSpec,
+    cones: Cones,
+    params: MappingParams,
+    *,
+    dist: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Shadow pass 2a: per cone, the free limit of each ray bin, ``(tab, nk)``:
     ``tab[c, 0, 0, :nk[c]]`` float32 (m; ``inf`` = not shadowed) and its sparse
-    min/max tables. See :func:`ogm._kernel.shadow_limits`."""
-    from ._kernel import SHADOW_BLOCK
+    min/max tables. See :func:`ogm._kernel.shadow_limits`. ``dist``: the
+    :func:`ogm._kernel.block_distance` of ``evidence`` (computed when not given)."""
+    from ._kernel import block_distance
     from ._kernel import shadow_limits as kernel
 
     assert params.beta is not None
@@ -181,18 +187,10 @@ def shadow_limits(
     z1 = ez[:, 0] if ez.shape[1] else np.full(x.size, np.inf)
     r_free = np.where(z1 < np.inf, z1 - h, _no_echo_range(params))
     ev = np.ascontiguousarray(evidence, dtype=np.float32)
-    b = SHADOW_BLOCK
-    ny, nx = ev.shape
-    pad = np.zeros((-(-ny // b) * b, -(-nx // b) * b), dtype=np.float32)
-    pad[:ny, :nx] = ev
-    blocks = np.zeros((pad.shape[0] // b + 2, pad.shape[1] // b + 2), dtype=np.float32)
-    blocks[1:-1, 1:-1] = pad.reshape(pad.shape[0] // b, b, -1, b).max(axis=(1, 3))
-    emax = blocks[1:-1, 1:-1].copy()  # dilated: maximum over the 3 x 3 blocks around
-    for i in range(3):
-        for j in range(3):
-            np.maximum(emax, blocks[i : i + emax.shape[0], j : j + emax.shape[1]], out=emax)
+    if dist is None:
+        dist = block_distance(ev, params.shadow_evidence)
     return kernel(
-        ev, emax, grid.origin[0], grid.origin[1], grid.resolution, x, y, th,
+        ev, dist, grid.origin[0], grid.origin[1], grid.resolution, x, y, th,
         np.ascontiguousarray(r_free), params.beta, h, params.shadow_evidence,
         SHADOW_RAYS_MAX,
     )  # fmt: skip
@@ -227,13 +225,20 @@ def apply_cones_to_grid(
             raise MappingInputError("evidence must have the grid's shape")
     x, y, th, ez = _arrays(cones)
     step = _SHADOW_CHUNK if params.shadowing else max(1, x.size)
+    dist = None
+    if params.shadowing:
+        from ._kernel import block_distance
+
+        assert evidence is not None
+        evidence = np.ascontiguousarray(evidence, dtype=np.float32)
+        dist = block_distance(evidence, params.shadow_evidence)
     total = 0
     for a in range(0, x.size, step):
         b = min(x.size, a + step)
         part = Cones(x[a:b], y[a:b], th[a:b], ez[a:b])
         if params.shadowing:
             assert evidence is not None
-            tab, nk = shadow_limits(evidence, grid, part, params)
+            tab, nk = shadow_limits(evidence, grid, part, params, dist=dist)
         else:
             tab = np.zeros((b - a, 2, 1, 1), dtype=np.float32)
             nk = np.ones(b - a, dtype=np.int64)
