@@ -399,14 +399,16 @@ def _free_shadowed(
 @njit(cache=True, error_model="numpy")
 def _occ_row(
     row: np.ndarray, iy: int, dy: float, nx: int, x0: float, res: float, ax: float,
-    th: float, u1x: float, u1y: float, u2x: float, u2y: float, ez_c: np.ndarray,
-    brows_c: np.ndarray, beta: float, h: float, inv2s2: float, l_occ: float, l0: float,
-    lmin: float, lmax: float, evidence: bool,
+    ct: float, st: float, u1x: float, u1y: float, u2x: float, u2y: float,
+    ez_c: np.ndarray, brows_c: np.ndarray, beta: float, h: float, inv2s2: float,
+    l_occ: float, l0: float, lmin: float, lmax: float, evidence: bool,
 ) -> int:  # fmt: skip
     """Occupied bands ``|r - z_k| < alpha / 2`` of one cone on one row (a few cells),
-    scalar float64 with ``atan2``/``exp``, the reference's formula; band k only on its
-    rows ``brows_c[k]``. ``evidence``: add the bare increment (no ``l0``, no clamping),
-    for the shadow evidence grid."""
+    scalar float64, the reference's formula: ``|phi|`` as ``atan(|v| / u)`` in the beam
+    frame (Cephes ``atan``, ~1e-16, reduced only beyond 0.66; cells with ``u <= 0`` are
+    outside any cone with beta < pi/2) and ``exp``; band k only on its rows
+    ``brows_c[k]``. ``evidence``: add the bare increment (no ``l0``, no clamping), for
+    the shadow evidence grid."""
     kmax = ez_c.shape[0]
     n_row = 0
     for k in range(kmax):
@@ -438,8 +440,13 @@ def _occ_row(
                 r = math.sqrt(dx * dx + dy * dy)
                 if not abs(r - zk) < h or r == 0.0:
                     continue
-                phi = _wrap(math.atan2(dy, dx) - th)
-                if abs(phi) > beta:
+                u = dx * ct + dy * st
+                if not u > 0.0:
+                    continue
+                w = dy * ct - dx * st
+                q = (w if w >= 0.0 else -w) / u
+                aphi = _atan_small(q) if q <= 0.66 else _atan_pos(q)
+                if aphi > beta:
                     continue
                 earlier = False
                 for j in range(k):
@@ -447,7 +454,7 @@ def _occ_row(
                         earlier = True
                 if earlier:
                     continue
-                inc = l_occ * math.exp(-(phi * phi) * inv2s2)
+                inc = l_occ * math.exp(-(aphi * aphi) * inv2s2)
                 if evidence:
                     row[ix] = np.float32(np.float64(row[ix]) + inc)
                 else:
@@ -512,6 +519,16 @@ def _band_rows(
 
 
 @njit(cache=True, error_model="numpy")
+def _row_stride(n: int) -> int:
+    """A stride coprime to n: ``(i * stride) % n`` visits 0..n-1 in a scattered order,
+    which balances the static chunks of ``prange`` across threads."""
+    for cand in (7919, 7907, 7901, 7883, 7879):
+        if math.gcd(cand, n) == 1:
+            return cand
+    return 1
+
+
+@njit(cache=True, error_model="numpy")
 def _row(
     row: np.ndarray,
     iy: int,
@@ -572,7 +589,7 @@ def _row(
                                 l_free, l0, lmin, lmax)  # fmt: skip
                     n_row += c1 - c0 + 1
     # pass 2: occupied bands
-    n_row += _occ_row(row, iy, dy, nx, x0, res, ax, th, u1x, u1y, u2x, u2y, ez_c, brows_c,
+    n_row += _occ_row(row, iy, dy, nx, x0, res, ax, ct, st, u1x, u1y, u2x, u2y, ez_c, brows_c,
                       beta, h, inv2s2, l_occ, l0, lmin, lmax, False)  # fmt: skip
     return n_row
 
@@ -657,11 +674,7 @@ def apply_cones(
     # sees its updates in cone order whatever the thread count (bit-identical results).
     # Rows are visited in a scattered order (stride coprime to ny) to balance the static
     # chunks of prange across threads.
-    stride = 1
-    for cand in (7919, 7907, 7901, 7883, 7879):
-        if math.gcd(cand, ny) == 1:
-            stride = cand
-            break
+    stride = _row_stride(ny)
     counts = np.zeros(ny, dtype=np.int64)
     for i in prange(ny):
         iy = (i * stride) % ny
@@ -698,13 +711,14 @@ def occupied_evidence(
     inv2s2 = 1.0 / (2.0 * sigma * sigma)
     kmax = ez.shape[1]
     n = cx.shape[0]
-    geo = np.empty((n, 4))
+    geo = np.empty((n, 6))
     rows = np.empty((n, 2), dtype=np.int64)
     brows = _band_rows(cy, ctheta, ez, beta, h, y0, res, ny)
     for c in range(n):
         th = ctheta[c]
         geo[c, 0], geo[c, 1] = math.cos(th - beta), math.sin(th - beta)
         geo[c, 2], geo[c, 3] = math.cos(th + beta), math.sin(th + beta)
+        geo[c, 4], geo[c, 5] = math.cos(th), math.sin(th)
         rows[c, 0], rows[c, 1] = 1, 0
         for k in range(kmax):
             if brows[c, k, 1] >= brows[c, k, 0]:
@@ -713,19 +727,22 @@ def occupied_evidence(
                 else:
                     rows[c, 0] = min(rows[c, 0], brows[c, k, 0])
                     rows[c, 1] = max(rows[c, 1], brows[c, k, 1])
-    for iy in prange(ny):
+    stride = _row_stride(ny)
+    for i in prange(ny):
+        iy = (i * stride) % ny
         yc = y0 + (iy + 0.5) * res
         row = ev[iy]
         for c in range(n):
             if iy < rows[c, 0] or iy > rows[c, 1]:
                 continue
-            _occ_row(row, iy, yc - cy[c], nx, x0, res, cx[c], ctheta[c], geo[c, 0],
-                     geo[c, 1], geo[c, 2], geo[c, 3], ez[c], brows[c], beta, h, inv2s2,
+            _occ_row(row, iy, yc - cy[c], nx, x0, res, cx[c], geo[c, 4], geo[c, 5],
+                     geo[c, 0], geo[c, 1], geo[c, 2], geo[c, 3], ez[c], brows[c], beta, h,
+                     inv2s2,
                      l_occ, 0.0, 0.0, 0.0, True)  # fmt: skip
 
 
 #: Side (cells) of the blocks of :func:`block_distance`.
-SHADOW_BLOCK = 4
+SHADOW_BLOCK = 2
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -822,7 +839,9 @@ def shadow_limits(
     bs = SHADOW_BLOCK
     step = 0.5 * res
     g_n = _RAY_GROUP
-    for c in prange(n):
+    stride = _row_stride(n)
+    for i in prange(n):
+        c = (i * stride) % n  # scattered: neighbouring cones cost alike
         ax, ay, rf = cx[c], cy[c], r_free[c]
         if not rf > 0.0:
             continue
