@@ -276,17 +276,6 @@ def _free_plain(
         _free_run(row, c0, c1, x0, res, ax, dy, ct, st, beta, z_max, l_free, l0, lmin, lmax)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _range_q(tab_c: np.ndarray, which: int, a: int, b: int) -> float:
-    """Minimum (which 0) or maximum (1) of the limits of bins a..b from the sparse table."""
-    j = _levels(b - a + 1) - 1
-    u = tab_c[which, j, a]
-    v = tab_c[which, j, b - (1 << j) + 1]
-    if which == 0:
-        return min(u, v)
-    return max(u, v)
-
-
 @njit(cache=True, fastmath=_FAST32, error_model="numpy")
 def _free_run_f32_sh(
     row: np.ndarray, c0: int, c1: int, dx0: np.float32, rs: np.float32, dy: np.float32,
@@ -629,8 +618,8 @@ def apply_cones(
 
     ``shadow``: reflector shadowing; ``tab`` and ``nk`` are the shadow limits of
     :func:`shadow_limits` (``nk[c]`` ray bins), and a free cell of cone c is updated only
-    if ``r <= tab[c, 0, 0, bin]``. Without shadowing pass ``tab`` of shape
-    (n_cones, 2, 1, 1) and any ``nk``.
+    if ``r <= tab[c, bin]``. Without shadowing pass ``tab`` of shape (n_cones, 1) and any
+    ``nk``.
     """
     ny, nx = grid.shape
     h = 0.5 * alpha
@@ -644,10 +633,15 @@ def apply_cones(
     brows = _band_rows(cy, ctheta, ez, beta, h, y0, res, ny)
     # the limits for the float32 loops (compiled assuming finite values): inf -> f32 max,
     # the same decisions since every r is smaller
-    lims = np.empty((n, tab.shape[3]), dtype=np.float32)
+    lims = np.empty((n, tab.shape[1]), dtype=np.float32)
+    lo_hi = np.empty((n, 2))  # smallest and largest limit of each cone
     for c in range(n):
-        for k in range(tab.shape[3]):
-            lims[c, k] = min(tab[c, 0, 0, k], _F32_MAX)
+        lo_hi[c, 0], lo_hi[c, 1] = np.inf, -np.inf
+        for k in range(tab.shape[1]):
+            lims[c, k] = min(tab[c, k], _F32_MAX)
+            if k < nk[c]:
+                lo_hi[c, 0] = min(lo_hi[c, 0], tab[c, k])
+                lo_hi[c, 1] = max(lo_hi[c, 1], tab[c, k])
     for c in range(n):
         ay, th = cy[c], ctheta[c]
         z1 = ez[c, 0] if kmax > 0 else np.inf
@@ -659,8 +653,8 @@ def apply_cones(
         geo[c, 8] = z1 - h if z1 < np.inf else r_noecho  # free pass: 0 < r <= this
         geo[c, 9] = np.inf
         if shadow:
-            geo[c, 8] = min(geo[c, 8], _range_q(tab[c], 1, 0, nk[c] - 1))
-            geo[c, 9] = _range_q(tab[c], 0, 0, nk[c] - 1)
+            geo[c, 8] = min(geo[c, 8], lo_hi[c, 1])
+            geo[c, 9] = lo_hi[c, 0]
         rows[c, 2], rows[c, 3] = _sector_rows(ay, th, beta, 0.0, geo[c, 8], y0, res, ny)
         rows[c, 0], rows[c, 1] = rows[c, 2], rows[c, 3]
         for k in range(kmax):
@@ -745,15 +739,6 @@ def occupied_evidence(
 SHADOW_BLOCK = 2
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _levels(k: int) -> int:
-    """Levels of a sparse table over k bins: 1 + floor(log2(k))."""
-    j = 0
-    while (2 << j) <= k:
-        j += 1
-    return j + 1
-
-
 @njit(cache=True, parallel=True, error_model="numpy")
 def block_distance(ev: np.ndarray, thr: float) -> np.ndarray:
     """Chessboard distance, in blocks of ``SHADOW_BLOCK`` x ``SHADOW_BLOCK`` cells (capped
@@ -825,16 +810,14 @@ def shadow_limits(
     (less than ``(d - 1) SHADOW_BLOCK`` cells on) cannot hold such a cell and are skipped
     (the same result as testing each sample). ``_RAY_GROUP`` rays are marched together.
 
-    Returns ``tab`` (n, 2, L, k_cap) float32, sparse tables of the limits: ``tab[c, 0, j,
-    k]`` the minimum and ``tab[c, 1, j, k]`` the maximum of bins ``k .. k + 2^j - 1``
-    (``tab[c, 0, 0, :nk[c]]`` the limits themselves), and ``nk``. Cones in parallel, each
+    Returns ``tab`` (n, k_cap) float32, the limits (``tab[c, :nk[c]]``; the rest
+    ``inf``), and ``nk``. Cones in parallel, each
     writing its own rows: deterministic."""
     ny, nx = ev.shape
     n = cx.shape[0]
     gx1 = x0 + nx * res
     gy1 = y0 + ny * res
-    n_lev = _levels(k_cap)
-    tab = np.zeros((n, 2, n_lev, k_cap), dtype=np.float32)
+    tab = np.full((n, k_cap), np.inf, dtype=np.float32)
     nk = np.ones(n, dtype=np.int64)
     bs = SHADOW_BLOCK
     step = 0.5 * res
@@ -901,11 +884,5 @@ def shadow_limits(
                             nxt = j1s[g] + 1
                     js[g] = nxt
             for g in range(g_m):
-                tab[c, 0, 0, k0 + g] = np.float32(lims[g])
-                tab[c, 1, 0, k0 + g] = np.float32(lims[g])
-        for lv in range(1, _levels(kc)):
-            w = 1 << (lv - 1)
-            for k in range(kc - 2 * w + 1):
-                tab[c, 0, lv, k] = min(tab[c, 0, lv - 1, k], tab[c, 0, lv - 1, k + w])
-                tab[c, 1, lv, k] = max(tab[c, 1, lv - 1, k], tab[c, 1, lv - 1, k + w])
+                tab[c, k0 + g] = np.float32(lims[g])
     return tab, nk

@@ -128,9 +128,9 @@ def grid_for(ds: Dataset, echoes: EchoTable, params: MappingParams) -> GridSpec:
     return GridSpec.covering(x0, y0, x1, y1, res)
 
 
-#: Cones per call of the compiled kernel when shadowing (bounds the shadow-limit tables,
-#: ``chunk x 2 x 10 x 512`` float32 = 40 MB).
-_SHADOW_CHUNK = 1024
+#: Cones per call of the compiled kernel when shadowing (bounds the shadow-limit table,
+#: ``chunk x 512`` float32 = 8 MB).
+_SHADOW_CHUNK = 4096
 #: Largest number of shadow rays per cone.
 SHADOW_RAYS_MAX = 512
 
@@ -175,9 +175,9 @@ def shadow_limits(
     dist: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Shadow pass 2a: per cone, the free limit of each ray bin, ``(tab, nk)``:
-    ``tab[c, 0, 0, :nk[c]]`` float32 (m; ``inf`` = not shadowed) and its sparse
-    min/max tables. See :func:`ogm._kernel.shadow_limits`. ``dist``: the
-    :func:`ogm._kernel.block_distance` of ``evidence`` (computed when not given)."""
+    ``tab[c, :nk[c]]`` float32 (m; ``inf`` = not shadowed). See
+    :func:`ogm._kernel.shadow_limits`. ``dist``: the :func:`ogm._kernel.block_distance`
+    of ``evidence`` (computed when not given)."""
     from ._kernel import block_distance
     from ._kernel import shadow_limits as kernel
 
@@ -240,7 +240,7 @@ def apply_cones_to_grid(
             assert evidence is not None
             tab, nk = shadow_limits(evidence, grid, part, params, dist=dist)
         else:
-            tab = np.zeros((b - a, 2, 1, 1), dtype=np.float32)
+            tab = np.zeros((b - a, 1), dtype=np.float32)
             nk = np.ones(b - a, dtype=np.int64)
         total += int(
             apply_cones(
