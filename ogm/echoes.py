@@ -221,8 +221,13 @@ def _split(
     frac = tpl.arrival(0.0, t0, fs)
     ts: list[float] = []
     amps: list[float] = []
-    for tk, ak in zip(t, amp, strict=True):
-        pair = split_peak(c, tpl, float((tk - frac) * fs), height=thr, sigma2=sigma2)
+    idx = (np.asarray(t) - frac) * fs
+    for i, (tk, ak) in enumerate(zip(t, amp, strict=True)):
+        bounds = (
+            float(idx[i - 1]) if i > 0 else -math.inf,
+            float(idx[i + 1]) if i + 1 < idx.size else math.inf,
+        )
+        pair = split_peak(c, tpl, float(idx[i]), height=thr, sigma2=sigma2, bounds=bounds)
         if pair is None:
             ts.append(float(tk))
             amps.append(float(ak))

@@ -215,7 +215,13 @@ def noise_power(c: np.ndarray, tpl: Template) -> float:
 
 
 def split_peak(
-    c: np.ndarray, tpl: Template, index: float, *, height: float, sigma2: float
+    c: np.ndarray,
+    tpl: Template,
+    index: float,
+    *,
+    height: float,
+    sigma2: float,
+    bounds: tuple[float, float] = (-math.inf, math.inf),
 ) -> tuple[tuple[float, float], tuple[float, float]] | None:
     """Test the echo detected near ``index`` (samples of ``c``) for two merged echoes.
 
@@ -224,6 +230,10 @@ def split_peak(
     bracketing that peak) that maximises ``Q2`` replaces it when all of: ``Q2 - Q1 >
     max(K_NOISE sigma^2, K_REL Q1)``; both ``|A_k| >= height``; the pair fits the
     matched-filter output around it (:func:`_fits`).
+
+    ``bounds``: (lo, hi) indices of the neighbouring detections; both components stay more
+    than ``MIN_SEP`` widths inside them (a split explains one merged peak, it must not
+    re-use a separately detected echo).
 
     Returns ``((index_1, |A_1|), (index_2, |A_2|))`` (fractional indices, amplitudes in
     reference units), or None (keep the single echo).
@@ -257,14 +267,18 @@ def split_peak(
     dd = np.arange(lo_sep, hi_sep + 1, step)
     g1 = np.repeat(k1[:, None], dd.size, axis=1)
     g2 = g1 + dd[None, :]
-    q = _q2(c, tpl, g1, g2)
+    b_lo, b_hi = bounds[0] + lo_sep, bounds[1] - lo_sep
+    inside = (g1 > b_lo) & (g2 < b_hi)
+    if not inside.any():
+        return None
+    q = np.where(inside, _q2(c, tpl, g1, g2), -np.inf)
     i, j = np.unravel_index(int(np.argmax(q)), q.shape)
     a1, a2 = int(g1[i, j]), int(g2[i, j])
     # refine on the sample grid
     h1, h2 = np.meshgrid(
         np.arange(a1 - step, a1 + step + 1), np.arange(a2 - step, a2 + step + 1), indexing="ij"
     )
-    ok = (h2 - h1 >= lo_sep) & (h1 >= 1) & (h2 < n - 1)
+    ok = (h2 - h1 >= lo_sep) & (h1 >= 1) & (h2 < n - 1) & (h1 > b_lo) & (h2 < b_hi)
     qf = np.where(ok, _q2(c, tpl, np.clip(h1, 0, n - 1), np.clip(h2, 0, n - 1)), -np.inf)
     i, j = np.unravel_index(int(np.argmax(qf)), qf.shape)
     a1, a2 = int(h1[i, j]), int(h2[i, j])
