@@ -80,6 +80,13 @@ GRID_BAND_DB = -40.0
 MIN_POINTS_PER_WAVELENGTH = 10.0
 #: Courant number used, as a fraction of the stability limit of the scheme.
 COURANT_FRACTION = 0.9
+#: Largest relative group-velocity error of the 2nd-order leapfrog in time at the burst's
+#: centre frequency, ``(omega_0 dt)^2 / 8``. The leapfrog makes waves *fast*: its numerical
+#: dispersion ``sin(omega dt / 2) / (dt / 2) = c k`` gives ``c_g = c / cos(omega dt / 2)``.
+#: At the stability-limited dt = 0.1 us (h = 1 mm) this is 8e-4 at 128 kHz, an arrival
+#: 0.3 us early after 350 us (measured: docs/validation.md), independent of h; 1e-4 keeps it
+#: below 0.05 us over 500 us (3 substeps of 0.033 us at 10 MHz sampling).
+TIME_DISPERSION = 1.0e-4
 #: Density floor in vacuum cells is not needed: buoyancy is set to 0 there.
 ABSORBING_CELLS_PER_WAVELENGTH = 2.5
 #: Cerjan damping per time step at the outer edge of an absorbing layer.
@@ -226,7 +233,9 @@ def build_grid(
     fs = scenario.acquisition.sample_rate
     c_max = s0_velocity(scenario.material.shear_velocity, scenario.material.poisson_ratio)
     dt_max = COURANT_FRACTION * _stability_limit(space_order) * h / c_max
-    substeps = max(1, int(np.ceil(1.0 / (fs * dt_max))))
+    # and the leapfrog's own (h-independent) dispersion: (omega_0 dt)^2 / 8 <= TIME_DISPERSION
+    dt_max = min(dt_max, np.sqrt(8.0 * TIME_DISPERSION) / (2.0 * np.pi * exc.frequency))
+    substeps = max(1, int(np.ceil(1.0 / (fs * dt_max) - 1e-9)))
     absorbing = tuple(p if o else 0 for p, o in zip(pads, open_sides, strict=True))
     return FullWaveGrid(
         spacing=h,
@@ -545,11 +554,16 @@ class FullWaveSimulator:
             )
 
     def _resample(self, sig: NDArray[np.float64], dt: float) -> NDArray[np.float64]:
-        """Samples at (n - 1/2) dt -> the scenario's sample times m / fs (band-limited)."""
+        """Samples at (n - 1/2) dt -> the scenario's sample times m / fs (band-limited).
+
+        Sample n holds s((n - 1/2) dt); s(n dt) is half a step later in the sequence, i.e.
+        the sequence *advanced* by dt / 2: spectrum x ``exp(+i omega dt / 2)`` in numpy's
+        ``exp(-i omega t)`` FFT convention.
+        """
         n = sig.size
         nfft = int(2 ** np.ceil(np.log2(2 * n)))
         f = np.fft.rfftfreq(nfft, dt)
-        spec = np.fft.rfft(sig, nfft) * np.exp(2j * np.pi * f * (-0.5 * dt))
+        spec = np.fft.rfft(sig, nfft) * np.exp(2j * np.pi * f * (0.5 * dt))
         fine = np.fft.irfft(spec, nfft)[:n]  # now at times n dt
         sub = self.grid.substeps
         out = fine[::sub][: self.n_time]

@@ -26,8 +26,10 @@ from gwsim.fullwave import (  # noqa: E402
 #: Ray model vs full wave at normal incidence (issue 7 targets).
 DT_TARGET_US = 0.5
 DAMP_NORMAL_DB = 1.0
-#: Full wave vs closed form: the PPM array's near field moves the envelope peak of a
-#: bistatic echo at 0.2 m by ~0.7 us (docs/validation.md), so 1.0 us here.
+#: Full wave vs the far-field closed form: the PPM array's near field moves the envelope
+#: peak of a bistatic echo at 0.2 m by ~0.7-0.9 us (docs/validation.md), so 1.0 us here;
+#: the near-field ray model is checked against the exact 2D Green's-function sum in
+#: tests/gwsim/test_gwsim_synthesis.py.
 DT_CLOSED_FORM_US = 1.0
 
 EDGE_TOML = """
@@ -80,6 +82,35 @@ def test_grid_nodes_vacuum_and_harmonic_mu() -> None:
     assert points_per_wavelength(s, 1e-3) >= 10.0
     with pytest.raises(SimulationInputError, match="points per shortest"):
         build_grid(s, spacing=2e-3)
+
+
+def test_time_step_keeps_leapfrog_dispersion_small() -> None:
+    """The leapfrog's closed-form dispersion ``sin(omega dt/2)/(dt/2) = c k`` gives a group
+    velocity ``c / cos(omega dt/2)``, (omega dt)^2/8 fast: at most 1e-4 at f0 (0.05 us over
+    500 us), i.e. 3 steps per 0.1 us sample here, whatever h."""
+    from gwsim.fullwave import TIME_DISPERSION
+
+    s = _scenario()
+    for h in (1e-3, 0.5e-3):
+        g = build_grid(s, spacing=h)
+        w_dt = 2 * np.pi * s.excitation.frequency * g.dt
+        assert 1.0 / np.cos(w_dt / 2) - 1.0 <= TIME_DISPERSION * 1.01
+        assert g.dt * g.substeps * s.acquisition.sample_rate == pytest.approx(1.0)
+    assert build_grid(s, spacing=1e-3).substeps == 3
+
+
+def test_half_step_velocity_samples_are_advanced() -> None:
+    """Receivers read v at (n - 1/2) dt; the output at sample times m / fs is that
+    sequence advanced by dt / 2 (band-limited), not delayed."""
+    sim = FullWaveSimulator(_scenario(), spacing=1e-3, crop=CROP)
+    dt = sim.grid.dt
+    n = sim.n_time * sim.grid.substeps
+
+    def burst(t: np.ndarray) -> np.ndarray:
+        return np.exp(-(((t - 20e-6) / 3e-6) ** 2)) * np.sin(2 * np.pi * 128e3 * t)
+
+    out = sim._resample(burst((np.arange(n) - 0.5) * dt), dt)
+    assert np.max(np.abs(out - burst(sim.time))) < 1e-9
 
 
 def test_crop_gets_absorbing_layers_only_on_cut_sides() -> None:
