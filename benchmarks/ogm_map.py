@@ -1,8 +1,11 @@
 """The ogm cone kernel on the ``paper-fea-plate-v1`` map at 1 mm, against two peers.
 
 - ``seconds``: the log-odds update of every cone of the dataset
-  (``ogm.mapping.apply_cones_to_grid``, the numba kernel, all threads) on a fresh grid;
-  echo extraction is timed apart (``echo_s``) and not included.
+  (``ogm.mapping.apply_cones_to_grid``, the numba kernel, all threads) on a fresh grid,
+  with reflector shadowing (the default: occupied evidence, shadow limits and the update,
+  each timed apart in ``phases_s``); echo extraction is timed apart (``echo_s``) and not
+  included. ``no_shadow_*``: the same with ``shadowing=False``; ``one_thread_*``: the
+  shadowed map on one thread.
 - ``naive``: the paper's Algorithm 1 taken literally: for every measurement, the
   inverse sensor model (``ogm.sensor_model.inverse_sensor_model``, vectorised NumPy) on
   *every* cell of the grid, then ``l <- clamp(l + inc - l0)`` on the cells it changes.
@@ -60,8 +63,18 @@ def _naive(lo: np.ndarray, xc: np.ndarray, yc: np.ndarray, cones: Any, idx: Any,
 
 
 def run(*, quick: bool = False) -> dict[str, Any]:
+    import dataclasses
+
+    import numba
+
     from ogm import MappingParams, extract_echoes, read_dataset
-    from ogm.mapping import apply_cones_to_grid, cones_of, grid_for
+    from ogm.mapping import (
+        apply_cones_to_grid,
+        cones_of,
+        grid_for,
+        occupied_evidence,
+        shadow_limits,
+    )
 
     ds = read_dataset(fea_dataset())
     p = MappingParams.from_dataset(ds).resolved(ds)
@@ -79,7 +92,7 @@ def run(*, quick: bool = False) -> dict[str, Any]:
 
     reps = 3 if quick else REPEATS
     n_naive = 1 if quick else NAIVE_REPEATS
-    grids = [fresh.copy() for _ in range(reps + n_naive + 2)]  # a fresh grid per call
+    grids = [fresh.copy() for _ in range(4 * reps + n_naive + 2)]  # a fresh grid per call
 
     def ogm_once() -> None:
         apply_cones_to_grid(grids.pop(), grid, cones, p)
@@ -103,6 +116,31 @@ def run(*, quick: bool = False) -> dict[str, Any]:
     )
     t_naive = [t * len(cones) / len(idx) for t in t_naive_sub]
     seconds = statistics.median(t_ogm)
+
+    # the passes of the shadowed map, and the map without shadowing
+    ev = occupied_evidence(grid, cones, p)
+    phases: dict[str, list[float]] = {"evidence": [], "limits": [], "update": []}
+    for _ in range(reps):
+        phases["evidence"].append(timed(lambda: occupied_evidence(grid, cones, p)))
+        phases["limits"].append(timed(lambda: shadow_limits(ev, grid, cones, p)))
+        t_all = timed(lambda: apply_cones_to_grid(grids.pop(), grid, cones, p, evidence=ev))
+        phases["update"].append(t_all - phases["limits"][-1])
+    p_off = dataclasses.replace(p, shadowing=False)
+    updates_off = apply_cones_to_grid(fresh.copy(), grid, cones, p_off)
+    t_off = []
+    for _ in range(reps):
+        t_off.append(timed(lambda: apply_cones_to_grid(grids.pop(), grid, cones, p_off)))
+    seconds_off = statistics.median(t_off)
+    # one thread (a figure that a shared machine disturbs less than the all-thread one)
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        t_one = [
+            timed(lambda: apply_cones_to_grid(grids.pop(), grid, cones, p)) for _ in range(reps)
+        ]
+    finally:
+        numba.set_num_threads(threads)
+    seconds_one = statistics.median(t_one)
     row = {
         "cell_updates": int(updates),
         "seconds": seconds,
@@ -116,11 +154,19 @@ def run(*, quick: bool = False) -> dict[str, Any]:
         "stream_s": statistics.median(t_stream),
         "echo_s": t_echo,
         "repeats": reps,
+        "threads": threads,
+        "one_thread_seconds": seconds_one,
+        "one_thread_cell_updates_per_s": updates / seconds_one,
+        "phases_s": {k: statistics.median(v) for k, v in phases.items()},
+        "no_shadow_cell_updates": int(updates_off),
+        "no_shadow_seconds": seconds_off,
+        "no_shadow_cell_updates_per_s": updates_off / seconds_off,
     }
     print(
         f"  ogm: {updates:.3e} cell updates in {seconds * 1e3:.1f} ms "
         f"({row['cell_updates_per_s']:.2e}/s), naive x{row['naive_ratio']:.0f}, "
-        f"stream ratio {row['stream_ratio']:.2f}",
+        f"stream ratio {row['stream_ratio']:.2f}; without shadowing {updates_off:.3e} in "
+        f"{seconds_off * 1e3:.1f} ms ({row['no_shadow_cell_updates_per_s']:.2e}/s)",
         flush=True,
     )
     return row
