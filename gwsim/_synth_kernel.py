@@ -1,8 +1,12 @@
-"""Compiled inner loop of the synthesis: sum over paths of directivity x transfer.
+"""Compiled inner loop of the synthesis: sum over paths of (near-field) PPM pairs x transfer.
 
-The readable NumPy version is :meth:`gwsim.synthesis.Synthesizer.path_transfer`; this
-kernel computes the same sum without (paths x bins) temporaries and is tested against it
-(tests/gwsim/test_gwsim_synthesis.py). The PPM directivity is the closed form of
+The readable NumPy version is :meth:`gwsim.synthesis.Synthesizer.path_transfer`; the
+kernels :func:`sum_pairs` / :func:`sum_pairs_linear_k` compute the same sum without
+(paths x pairs x bins) temporaries and are tested against it
+(tests/gwsim/test_gwsim_synthesis.py). They evaluate :func:`gwsim.transducer.pair_transfer`
+for every path (the near-field sum over the line-force pairs). The far-field kernels
+:func:`sum_paths` / :func:`sum_paths_linear_k` (closed-form directivity, kept for the
+benchmarks and as the far-field limit) use the PPM directivity of
 :func:`gwsim.transducer.directivity`:
 
     D(phi, k) = cos(phi) * sinc(k W sin(phi) / 2) * AF(k cos(phi)),
@@ -17,7 +21,13 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["directivity_scalar", "sum_paths", "sum_paths_linear_k"]
+__all__ = [
+    "directivity_scalar",
+    "sum_pairs",
+    "sum_pairs_linear_k",
+    "sum_paths",
+    "sum_paths_linear_k",
+]
 
 
 @njit(cache=True)
@@ -90,6 +100,8 @@ def sum_paths(
     return total, at_f0
 
 
+#: |x| below which sin(x)/x is its two-term series in :func:`sum_pairs_linear_k`.
+SMALL_X = 1e-4
 #: |sin a| below which the array-factor ratio is evaluated with direct sines.
 NEAR_ZERO = 0.2
 
@@ -190,4 +202,144 @@ def sum_paths_linear_k(
             zar *= war
             znr *= wnr
             zk *= wk
+    return total, at_f0
+
+
+@njit(cache=True)
+def sum_pairs(
+    k: np.ndarray,
+    gain: np.ndarray,
+    amp: np.ndarray,
+    dist: np.ndarray,
+    sin_tx: np.ndarray,
+    sin_rx: np.ndarray,
+    fresnel: np.ndarray,
+    weight: np.ndarray,
+    scalar: np.ndarray,
+    row: np.ndarray,
+    rows: np.ndarray,
+    aperture: float,
+    f0_bin: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Sum over paths of the near-field pair transfer, and each path's value at ``f0_bin``.
+
+    Parameters
+    ----------
+    k, gain : (nb,) wavenumber rad/m and transduction factor of the mode
+    amp, dist, sin_tx, sin_rx, fresnel : (np, npair) :class:`gwsim.transducer.PairTerms`
+    weight : (np,) attenuation; scalar : (np,) complex coefficient product
+    row : (np,) int, -1 or the index into ``rows`` (m, nb) of a frequency-dependent
+        coefficient product (welds, diffraction, direct coupling), on top of ``scalar``
+    """
+    nb = k.shape[0]
+    npaths, npair = amp.shape
+    half = aperture / 2.0
+    total = np.zeros(nb, dtype=np.complex128)
+    at_f0 = np.zeros(npaths, dtype=np.complex128)
+    acc = np.zeros(nb, dtype=np.complex128)
+    for p in range(npaths):
+        acc[:] = 0.0
+        for q in range(npair):
+            a = amp[p, q]
+            if a == 0.0:
+                continue
+            d = dist[p, q]
+            st = sin_tx[p, q] * half
+            sr = sin_rx[p, q] * half
+            fq = fresnel[p, q]
+            for j in range(nb):
+                if gain[j] == 0.0:
+                    continue
+                kj = k[j]
+                xt = kj * st
+                xr = kj * sr
+                s1 = 1.0 if xt == 0.0 else math.sin(xt) / xt
+                s2 = 1.0 if xr == 0.0 else math.sin(xr) / xr
+                ph = kj * d
+                acc[j] += (a * s1 * s2 * math.exp(-kj * kj * fq)) * complex(
+                    math.cos(ph), -math.sin(ph)
+                )
+        base = scalar[p] * weight[p]
+        for j in range(nb):
+            h = acc[j] * (gain[j] * base)
+            if row[p] >= 0:
+                h *= rows[row[p], j]
+            total[j] += h
+            if j == f0_bin:
+                at_f0[p] = h
+    return total, at_f0
+
+
+@njit(cache=True)
+def sum_pairs_linear_k(
+    k0: float,
+    dk: float,
+    gain: np.ndarray,
+    amp: np.ndarray,
+    dist: np.ndarray,
+    sin_tx: np.ndarray,
+    sin_rx: np.ndarray,
+    fresnel: np.ndarray,
+    weight: np.ndarray,
+    scalar: np.ndarray,
+    row: np.ndarray,
+    rows: np.ndarray,
+    aperture: float,
+    f0_bin: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`sum_pairs` for a non-dispersive mode, k_j = k0 + j dk (SH0).
+
+    Every phase is linear in the bin index, so the sines and the propagation phasor are
+    advanced from bin to bin by one complex rotation, and the Fresnel Gaussian
+    ``exp(-k_j^2 q)`` by two real factors (``g_{j+1} = g_j b_j``, ``b_{j+1} = b_j c``).
+    """
+    nb = gain.shape[0]
+    npaths, npair = amp.shape
+    half = aperture / 2.0
+    total = np.zeros(nb, dtype=np.complex128)
+    at_f0 = np.zeros(npaths, dtype=np.complex128)
+    acc = np.zeros(nb, dtype=np.complex128)
+    for p in range(npaths):
+        acc[:] = 0.0
+        for q in range(npair):
+            a = amp[p, q]
+            if a == 0.0:
+                continue
+            d = dist[p, q]
+            st = sin_tx[p, q] * half
+            sr = sin_rx[p, q] * half
+            fq = fresnel[p, q]
+            xt0, dxt = k0 * st, dk * st
+            xr0, dxr = k0 * sr, dk * sr
+            zt = complex(math.cos(xt0), math.sin(xt0))
+            wt = complex(math.cos(dxt), math.sin(dxt))
+            zr = complex(math.cos(xr0), math.sin(xr0))
+            wr = complex(math.cos(dxr), math.sin(dxr))
+            zk = complex(math.cos(k0 * d), -math.sin(k0 * d))
+            wk = complex(math.cos(dk * d), -math.sin(dk * d))
+            g = math.exp(-k0 * k0 * fq)
+            b = math.exp(-fq * (2.0 * k0 * dk + dk * dk))
+            c = math.exp(-2.0 * fq * dk * dk)
+            for j in range(nb):
+                if gain[j] != 0.0:
+                    xt = xt0 + j * dxt
+                    xr = xr0 + j * dxr
+                    # near x = 0 the rotated phasor's rounding (~1e-16 per bin) would
+                    # dominate sin(x)/x: there the series is exact to 1e-17
+                    s1 = 1.0 - xt * xt / 6.0 if abs(xt) < SMALL_X else zt.imag / xt
+                    s2 = 1.0 - xr * xr / 6.0 if abs(xr) < SMALL_X else zr.imag / xr
+                    acc[j] += (a * s1 * s2 * g) * zk
+                zt *= wt
+                zr *= wr
+                zk *= wk
+                g *= b
+                b *= c
+        base = scalar[p] * weight[p]
+        for j in range(nb):
+            h = acc[j] * (gain[j] * base)
+            if row[p] >= 0:
+                h *= rows[row[p], j]
+            total[j] += h
+            if j == f0_bin:
+                at_f0[p] = h
     return total, at_f0

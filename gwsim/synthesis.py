@@ -2,15 +2,22 @@
 
 For each mode n and each frequency bin f inside the burst's band the received spectrum is
 
-    Y(f) = E(f) * sum_paths  D_tx(phi_dep, k_n) D_rx(phi_arr, k_n) T_n(f)
-                             * prod(R, T, UTD) * G(L) * 10^(-a L / 20) * exp(-i k_n(f) L)
+    Y(f) = E(f) * sum_paths  N_path(k_n) T_n(f) g_n(f)
+                             * prod(R, T, UTD) * 10^(-a L / 20)
 
-with E the DFT of the sampled tone burst, D the PPM EMAT directivity (gwsim.transducer),
-T_n the surface-force transduction of the mode (gwsim.modes), R/T the edge and weld
-coefficients (gwsim.reflection, gwsim.weld), the UTD wedge coefficient for diffracted
-paths (gwsim.diffraction), 2D spreading G = 1/sqrt(L) (1/sqrt(r_in r_out) around a
-vertex), and the attenuation a in dB/m. The inverse FFT gives exact fractional delays and,
-for SH1 and above, the dispersion of k_n(f).
+with E the DFT of the sampled tone burst; N the PPM EMAT pair: the sum over the (2P)^2
+pairs of line forces of generator and receiver of polarisation x aperture x
+``exp(-i k_n r) / sqrt(r)`` with each pair's exact unfolded distance r (near field,
+:func:`gwsim.transducer.pair_terms`; it tends to ``-+D_tx D_rx exp(-i k L)/sqrt(L)`` far
+away), for the direct path the exact 2D Green's function over both footprints
+(:func:`gwsim.transducer.direct_coupling`); T_n the surface-force transduction of the
+mode (gwsim.modes); ``g_n = sqrt(k_n / k_ref) exp(i pi / 4)`` the frequency factor of the
+2D line-source Green's function ``H0^(2)(k r) ~ sqrt(2 / (pi k r)) exp(-i (k r - pi/4))``
+read as particle velocity (what an EMAT measures: ``i omega / k`` x displacement), with
+``k_ref = 2 pi f0 / c_T``; R/T the edge and weld coefficients (gwsim.reflection,
+gwsim.weld), the UTD wedge coefficient for diffracted paths (gwsim.diffraction, with
+``1/sqrt(r_in r_out)`` per force pair), and the attenuation a in dB/m. The inverse FFT
+gives exact fractional delays and, for SH1 and above, the dispersion of k_n(f).
 
 Amplitudes are scaled so that the noise-free *reference echo* peaks at 1.0: the
 pulse-echo A-scan of a straight free edge at normal incidence, 1 m from the generator, on
@@ -20,7 +27,7 @@ axis, monostatic, in the first listed mode (DESIGN 5.6).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -28,13 +35,21 @@ from numpy.typing import NDArray
 
 from scenarios import Scenario, reflectors
 
-from ._synth_kernel import sum_paths, sum_paths_linear_k
+from ._synth_kernel import sum_pairs, sum_pairs_linear_k
 from .diffraction import wedge_diffraction
 from .excitation import burst_band, tone_burst
 from .modes import cutoff_frequency, group_velocity, mode_order, transduction_factor, wavenumber
 from .paths import RayPath
 from .reflection import free_edge_sh0, free_edge_shn
-from .transducer import directivity, pulse_echo_beta
+from .transducer import (
+    PairTerms,
+    direct_coupling,
+    directivity,
+    leg_pair_terms,
+    pair_terms,
+    pair_transfer,
+    pulse_echo_beta,
+)
 from .weld import weld_coefficients
 
 __all__ = ["REFERENCE_DISTANCE", "ModeBand", "Synthesizer"]
@@ -53,8 +68,7 @@ WELD_ANGLE_STEP = np.deg2rad(0.05)
 @dataclass(frozen=True)
 class _Factors:
     length: NDArray[np.float64]
-    dep: NDArray[np.float64]
-    arr: NDArray[np.float64]
+    pairs: PairTerms
     weight: NDArray[np.float64]
     scalar: NDArray[np.complex128]
     row: NDArray[np.int64]
@@ -79,6 +93,9 @@ class ModeBand:
         Group velocity at the excitation centre frequency, m/s (NaN below cut-off).
     linear_k : (k0, dk) or None
         When k is linear in the bin index (SH0), its first value and step, rad/m.
+    green : (nb,) complex
+        ``sqrt(k / k_ref) exp(i pi/4)``: the frequency factor of the 2D Green's function
+        (velocity reception), k_ref = 2 pi f0 / c_T; 0 below cut-off.
     """
 
     name: str
@@ -87,6 +104,7 @@ class ModeBand:
     gain: NDArray[np.float64]
     c_group: float
     linear_k: tuple[float, float] | None = None
+    green: NDArray[np.complex128] = field(default_factory=lambda: np.zeros(0, np.complex128))
 
 
 class Synthesizer:
@@ -137,6 +155,7 @@ class Synthesizer:
         self._weld_cache: dict[
             tuple[int, int, int], tuple[NDArray[np.complex128], NDArray[np.complex128]]
         ] = {}
+        self._direct_cache: dict[tuple[str, float, float], NDArray[np.complex128]] = {}
         refl = reflectors(s)
         self._weld_index = {
             int(i): int(g)
@@ -193,6 +212,8 @@ class Synthesizer:
             line = k[0] + dk * np.arange(len(k))
             if np.max(np.abs(k - line)) <= 1e-12 * float(np.max(np.abs(k))):
                 linear = (float(k[0]), dk)
+        k_ref = 2 * np.pi * self.scenario.excitation.frequency / c_t
+        green = np.sqrt(np.maximum(k, 0.0) / k_ref) * np.exp(0.25j * np.pi)
         return ModeBand(
             name=name,
             n=n,
@@ -200,6 +221,7 @@ class Synthesizer:
             gain=gain,
             c_group=float(group_velocity(n, self.scenario.excitation.frequency, d, c_t)),
             linear_k=linear,
+            green=np.asarray(green, dtype=np.complex128),
         )
 
     # ---- beam quantities ---------------------------------------------------------------
@@ -285,7 +307,8 @@ class Synthesizer:
         dep = np.array([p.departure for p in paths], dtype=np.float64) - sensor_angle
         # the receiver pattern is evaluated toward where the wave comes from
         arr = np.array([p.arrival for p in paths], dtype=np.float64) + np.pi - sensor_angle
-        spread = 1.0 / np.sqrt(L)
+        order = np.array([p.order for p in paths], dtype=np.int64)
+        pairs = self._pair_terms(paths, L, dep, arr, order)
         edge_path: list[int] = []
         edge_theta: list[float] = []
         freq_dep: dict[int, NDArray[np.complex128]] = {}
@@ -308,6 +331,11 @@ class Synthesizer:
                 freq_dep[i] = c
             if p.kind == "diffraction" and p.diffraction is not None:
                 diffracted.setdefault(p.diffraction[2], []).append(i)
+            if p.kind == "direct":
+                # exact coupling of the two footprints (a dummy unit pair in ``pairs``)
+                off = (float(L[i] * np.cos(dep[i])), float(L[i] * np.sin(dep[i])))
+                c = self._direct(mode, off) if c is None else c * self._direct(mode, off)
+                freq_dep[i] = c
         scalar = np.ones(n, dtype=np.complex128)
         if edge_path:
             r = self._edge(mode, np.asarray(edge_theta))
@@ -319,14 +347,60 @@ class Synthesizer:
             )
             for j, i in enumerate(idx):
                 freq_dep[i] = d[j] if i not in freq_dep else freq_dep[i] * d[j]
-                spread[i] = 1.0 / np.sqrt(g[j, 3] * g[j, 4])
         row = np.full(n, -1, dtype=np.int64)
         rows = np.zeros((len(freq_dep), nb), dtype=np.complex128)
         for j, i in enumerate(sorted(freq_dep)):
             row[i] = j
             rows[j] = freq_dep[i]
-        weight = np.exp(-self._att_np_per_m * L) * spread
-        return _Factors(L, dep, arr, weight, scalar, row, rows)
+        weight = np.exp(-self._att_np_per_m * L)  # spreading is in the pair amplitudes
+        return _Factors(L, pairs, weight, scalar, row, rows)
+
+    def _pair_terms(
+        self,
+        paths: Sequence[RayPath],
+        L: NDArray[np.float64],
+        dep: NDArray[np.float64],
+        arr: NDArray[np.float64],
+        order: NDArray[np.int64],
+    ) -> PairTerms:
+        """Near-field PPM pair terms of every path (gwsim.transducer.pair_terms).
+
+        Image-source paths use the unfolded geometry with their number of mirrors,
+        diffracted paths the two legs through the vertex, and the direct path one unit
+        pair (its exact footprint coupling is a frequency-dependent row, :meth:`_direct`).
+        """
+        t = self.scenario.transducer
+        w, p_, a_ = t.wavelength, t.periods, t.aperture
+        out = pair_terms(L, dep, arr, order, wavelength=w, periods=p_, aperture=a_)
+        fields_ = [np.array(a) for a in (out.amp, out.dist, out.sin_tx, out.sin_rx, out.fresnel)]
+        dif = [i for i, p in enumerate(paths) if p.kind == "diffraction" and p.diffraction]
+        if dif:
+            g = np.array([paths[i].diffraction for i in dif], dtype=np.float64)
+            legs = leg_pair_terms(
+                g[:, 3], dep[dif], g[:, 4], arr[dif], wavelength=w, periods=p_, aperture=a_
+            )
+            for f_, v in zip(
+                fields_, (legs.amp, legs.dist, legs.sin_tx, legs.sin_rx, legs.fresnel), strict=True
+            ):
+                f_[dif] = v
+        direct = [i for i, p in enumerate(paths) if p.kind == "direct"]
+        for i in direct:
+            for f_ in fields_:
+                f_[i] = 0.0
+            fields_[0][i, 0] = 1.0
+        return PairTerms(*fields_)
+
+    def _direct(self, mode: ModeBand, offset: tuple[float, float]) -> NDArray[np.complex128]:
+        """Exact footprint-to-footprint coupling of the direct path (cached per offset)."""
+        key = (mode.name, round(offset[0], 12), round(offset[1], 12))
+        hit = self._direct_cache.get(key)
+        if hit is None:
+            t = self.scenario.transducer
+            hit = direct_coupling(
+                mode.k, offset, wavelength=t.wavelength, periods=t.periods, aperture=t.aperture
+            )
+            self._direct_cache[key] = hit
+        return hit
 
     def path_transfer(
         self, mode: ModeBand, paths: Sequence[RayPath], sensor_angle: float
@@ -348,12 +422,12 @@ class Synthesizer:
             return np.zeros((0, nb), dtype=np.complex128)
         fa = self._factors(mode, paths, sensor_angle)
         k = mode.k
-        h = self._directivity(fa.dep, k) * self._directivity(fa.arr, k)
-        h *= mode.gain[None, :]
+        h = pair_transfer(fa.pairs, k, self.scenario.transducer.aperture)
+        h *= (mode.gain * mode.green)[None, :]
         coef = np.ones((len(paths), nb), dtype=np.complex128) * fa.scalar[:, None]
         has = fa.row >= 0
         coef[has] *= fa.rows[fa.row[has]]
-        return h * coef * fa.weight[:, None] * np.exp(-1j * k[None, :] * fa.length[:, None])
+        return np.asarray(h * coef * fa.weight[:, None], dtype=np.complex128)
 
     def transfer_sum(
         self, mode: ModeBand, paths: Sequence[RayPath], sensor_angle: float
@@ -363,37 +437,32 @@ class Synthesizer:
         if len(paths) == 0:
             return np.zeros(nb, dtype=np.complex128), np.zeros(0, dtype=np.complex128)
         fa = self._factors(mode, paths, sensor_angle)
-        t = self.scenario.transducer
+        w = self.scenario.transducer.aperture
+        pt = fa.pairs
         if mode.linear_k is not None:
             k0, dk = mode.linear_k
-            return sum_paths_linear_k(
-                k0, dk, mode.gain, fa.length, fa.dep, fa.arr, fa.weight, fa.scalar, fa.row,
-                fa.rows, t.wavelength, 2 * t.periods, t.aperture, self.f0_bin,
+            total, at_f0 = sum_pairs_linear_k(
+                k0, dk, mode.gain, pt.amp, pt.dist, pt.sin_tx, pt.sin_rx, pt.fresnel,
+                fa.weight, fa.scalar, fa.row, fa.rows, w, self.f0_bin,
             )  # fmt: skip
-        return sum_paths(
-            mode.k,
-            mode.gain,
-            fa.length,
-            fa.dep,
-            fa.arr,
-            fa.weight,
-            fa.scalar,
-            fa.row,
-            fa.rows,
-            t.wavelength,
-            2 * t.periods,
-            t.aperture,
-            self.f0_bin,
-        )
+        else:
+            total, at_f0 = sum_pairs(
+                mode.k, mode.gain, pt.amp, pt.dist, pt.sin_tx, pt.sin_rx, pt.fresnel,
+                fa.weight, fa.scalar, fa.row, fa.rows, w, self.f0_bin,
+            )  # fmt: skip
+        return total * mode.green, at_f0 * mode.green[self.f0_bin]
 
     def _reference_spectrum(self) -> NDArray[np.complex128]:
         mode = self.ranging_mode
         L = 2 * REFERENCE_DISTANCE
-        zero = np.zeros(1)
-        h = self._directivity(zero, mode.k)[0] * self._directivity(zero, mode.k)[0]
-        att = np.exp(-self._att_np_per_m * L) / np.sqrt(L)
+        t = self.scenario.transducer
+        pairs = pair_terms(
+            L, 0.0, 0.0, 1, wavelength=t.wavelength, periods=t.periods, aperture=t.aperture
+        )
+        h = pair_transfer(pairs, mode.k, t.aperture)[0]
+        att = np.exp(-self._att_np_per_m * L)
         r_normal = complex(self._edge(mode, np.zeros(1))[0])  # free edge, normal incidence
-        return h * mode.gain * r_normal * att * np.exp(-1j * mode.k * L)
+        return np.asarray(h * mode.gain * mode.green * r_normal * att, dtype=np.complex128)
 
     def _to_time(self, spec: NDArray[np.complex128], n: int | None = None) -> NDArray[np.float64]:
         """Samples 0..n-1 (default: the record) of the signal with spectrum ``spec``."""

@@ -162,11 +162,10 @@ def test_edge_echo_amplitude_vs_ray(small_run: dict[str, tuple[float, float]]) -
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="ray model misses by ~0.7 us: far-field PPM array factor at 0.2 m (issue 7 report)",
-)
 def test_edge_echo_arrival_vs_ray_target(small_run: dict[str, tuple[float, float]]) -> None:
+    """Issue 7 target at normal incidence: |t_fw - t_ray| <= 0.5 us (measured +0.12 and
+    +0.06 us). It holds since the ray model sums the PPM line forces pair by pair (near
+    field) and the full-wave time step keeps the leapfrog's dispersion below 1e-4."""
     for r in range(2):
         dt = (small_run[f"fw{r}"][0] - small_run[f"ray{r}"][0]) * 1e6
         assert abs(dt) <= DT_TARGET_US

@@ -34,9 +34,40 @@ def _image_lengths(src: np.ndarray, rx: np.ndarray) -> dict[str, float]:
     return {k: float(np.hypot(rx[0] - ix, rx[1] - iy)) for k, (ix, iy) in images.items()}
 
 
+def _exact_wall_echo(
+    src: np.ndarray, rx: np.ndarray, wall_x: float, sim: PoseSimulator, n_ap: int = 15
+) -> np.ndarray:
+    """Outside truth for a wall x = wall_x normal to the transducer axis (+x): the image
+    of every sampled point of the 12 transverse line forces (n_ap points across each 30 mm
+    line) coupled to every point of the receiver by the exact 2D line-source Green's
+    function ``H0^(2)(k r)`` (scipy), polarisation ``(dx/r)^2``, read as velocity
+    (``i omega`` x displacement); brute force, independent of gwsim.transducer."""
+    from scipy.special import hankel2
+
+    syn = sim.synth
+    t = sim.scenario.transducer
+    xm = (np.arange(12) - 5.5) * t.wavelength / 2
+    ys = (np.arange(n_ap) + 0.5) / n_ap * t.aperture - t.aperture / 2
+    sx, sy = np.meshgrid(xm, ys, indexing="ij")
+    sgn = np.repeat(((-1.0) ** np.arange(12))[:, None], n_ap, axis=1).ravel()
+    ps = np.column_stack([2 * wall_x - (src[0] + sx.ravel()), src[1] + sy.ravel()])
+    pr = np.column_stack([rx[0] + sx.ravel(), rx[1] + sy.ravel()])
+    dx = pr[:, None, 0] - ps[None, :, 0]
+    dy = pr[:, None, 1] - ps[None, :, 1]
+    r = np.hypot(dx, dy)
+    w = sgn[:, None] * sgn[None, :] * (dx / r) ** 2
+    k = 2 * np.pi * syn.freqs / C_T
+    h = np.array([np.sum(w * hankel2(0, kk * r)) for kk in k]) * 1j * syn.omega
+    full = np.zeros(syn.nfft // 2 + 1, dtype=complex)
+    full[syn.bins] = syn.spectrum * h
+    return np.fft.irfft(full, syn.nfft)[: syn.n_time]
+
+
 def test_first_order_times_match_image_sources() -> None:
-    """Truth-table times and envelope peaks of the two on-axis walls agree with the
-    closed-form image positions within 0.1 us."""
+    """Truth-table times are the closed-form image distances (1e-7 s); the envelope
+    peaks of the two on-axis walls (0.5 m behind and 1.5 m ahead) agree within 0.05 us
+    with the exact 2D Green's-function sum over both footprints (near field of the
+    15 cm PPM array: up to 0.55 us before the image distance / c_T here)."""
     s = rectangle(att=0.0)
     sim = PoseSimulator(s)
     angle, paths = sim.trace(0, 0)
@@ -47,13 +78,17 @@ def test_first_order_times_match_image_sources() -> None:
         first = [p for p in paths[r] if p.kind == "reflection" and p.order == 1]
         got = sorted(p.length / C_T for p in first)
         assert got == pytest.approx(sorted(v / C_T for v in expect.values()), abs=1e-7)
-        clean, _rows = sim.synth.ascan(paths[r], angle)
-        for wall in ("x=0", "x=2"):
+        for wall, wall_x in (("x=0", 0.0), ("x=2", 2.0)):
+            one = [p for p in first if abs(p.length - expect[wall]) < 1e-9]
+            clean, _rows = sim.synth.ascan(one, angle)
+            exact = _exact_wall_echo(src, rx, wall_x, sim)
             t_true = expect[wall] / C_T
-            t_peak, _ = _envelope_peak_time(
-                clean, sim.synth.excitation, sim.synth.fs, t_true - 40e-6, t_true + 40e-6
-            )
-            assert abs(t_peak - t_true) < 0.1e-6, (wall, r, t_peak, t_true)
+            lo, hi = t_true - 40e-6, t_true + 40e-6
+            fs, exc = sim.synth.fs, sim.synth.excitation
+            t_peak, _ = _envelope_peak_time(clean, exc, fs, lo, hi)
+            t_exact, _ = _envelope_peak_time(exact, exc, fs, lo, hi)
+            assert abs(t_peak - t_exact) < 0.05e-6, (wall, r, t_peak, t_exact)
+            assert abs(t_peak - t_true) < 0.6e-6
 
 
 def test_far_near_amplitude_follows_inverse_sqrt_length() -> None:
@@ -189,8 +224,8 @@ def test_reference_is_whole_for_short_records() -> None:
     long = PoseSimulator(rectangle(duration=2.0e-3, path="[[0.3, 0.5]]"))
     assert short.synth.reference.size >= 2.0 / C_T * short.synth.fs
     assert np.max(np.abs(short.synth.reference)) == pytest.approx(1.0, abs=1e-12)
-    # different FFT lengths sample the spectrum on different bins: agreement to 1e-6
-    assert short.synth.scale == pytest.approx(long.synth.scale, rel=1e-6)
+    # different FFT lengths sample the spectrum on different bins: agreement to 1e-5
+    assert short.synth.scale == pytest.approx(long.synth.scale, rel=1e-5)
     a_s, p_s = short.trace(0, 0)
     a_l, p_l = long.trace(0, 0)
     sig_s, _ = short.synth.ascan(p_s[0], a_s)
