@@ -234,8 +234,31 @@ def _split(
         else:  # the first arrival is the specular echo; the later one, multipath
             ts.append(float(tpl.arrival(pair[0][0], t0, fs)))
             amps.append(pair[0][1])
-    order = np.argsort(ts, kind="stable")
-    return np.asarray(ts)[order], np.asarray(amps)[order]
+    return np.asarray(ts), np.asarray(amps)  # aligned with the input peaks
+
+
+def _agree(
+    sa: tuple[np.ndarray, np.ndarray], oa: tuple[np.ndarray, np.ndarray],
+    sb: tuple[np.ndarray, np.ndarray], ob: tuple[np.ndarray, np.ndarray], dmax: float,
+) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:  # fmt: skip
+    """Split peaks (``sa``, ``sb``: times and amplitudes per receiver, aligned with the
+    originals ``oa``, ``ob``) kept only where the other receiver has a peak within the
+    largest inter-receiver delay ``dmax`` of the new time; otherwise the original peak
+    (a split on one receiver alone would break the pairing of an echo both heard)."""
+
+    def keep(s: tuple[np.ndarray, np.ndarray], o: tuple[np.ndarray, np.ndarray],
+             other: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        t, a = s[0].copy(), s[1].copy()
+        for i in range(t.size):
+            if t[i] != o[0][i] and not np.any(np.abs(other - t[i]) <= dmax):
+                t[i], a[i] = o[0][i], o[1][i]
+        order = np.argsort(t, kind="stable")
+        return t[order], a[order]
+
+    both = np.concatenate([sb[0], ob[0]])
+    ka = keep(sa, oa, both)
+    kb = keep(sb, ob, np.concatenate([ka[0], oa[0]]))
+    return ka, kb
 
 
 def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTable:
@@ -330,8 +353,9 @@ def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTabl
                     for ir, lev in zip((i1, i2), levels, strict=True)
                 )
                 if tpl is not None:
-                    ta, aa = _split(mf_chunk[j, ia, i1], tpl, ta, aa, t0, fs, thr)
-                    tb, ab = _split(mf_chunk[j, ia, i2], tpl, tb, ab, t0, fs, thr)
+                    sa = _split(mf_chunk[j, ia, i1], tpl, ta, aa, t0, fs, thr)
+                    sb = _split(mf_chunk[j, ia, i2], tpl, tb, ab, t0, fs, thr)
+                    (ta, aa), (tb, ab) = _agree(sa, (ta, aa), sb, (tb, ab), dmax)
                 found = _pair(ta, aa, tb, ab, c, (x1, y1), (x2, y2), dmax, 0.5 / fs)
                 for direction in (1, -1):
                     sel = sorted((e for e in found if e[0] == direction), key=lambda e: e[1])
