@@ -384,8 +384,13 @@ def leg_pair_terms(
     vertex -> receiver over ``r_rx`` arriving from ``alpha_rx`` (receiver's axis). Each
     force has its own distance to the vertex; a pair's terms are the products (amplitudes,
     ``1/sqrt(r_m r_n)``) and sums (distances, Fresnel terms) of its two legs, with the
-    sign of a path without reflections. Tends to ``-D(alpha_tx) D(alpha_rx)
-    exp(-i k (r_tx + r_rx)) / sqrt(r_tx r_rx)``.
+    sign of a path with one reflection: the Neumann UTD coefficient
+    (:mod:`gwsim.diffraction`) is continuous with the reflected field of the scalar model
+    (``R = +1``) at the reflection boundaries, so the diffracted path carries the sign of
+    the reflected ones (the full wave agrees: docs/validation.md, cases c and d; near a
+    shadow boundary, i.e. forward past the vertex, the scalar model's sign is then the
+    opposite of the direct field's, a limit of the scalar model of in-plane shear). Tends
+    to ``D(alpha_tx) D(alpha_rx) exp(-i k (r_tx + r_rx)) / sqrt(r_tx r_rx)``.
     """
     rt = np.atleast_1d(np.asarray(r_tx, dtype=np.float64))
     rr = np.atleast_1d(np.asarray(r_rx, dtype=np.float64))
@@ -409,7 +414,7 @@ def leg_pair_terms(
         out.append((c / np.sqrt(r), r + k1 / (2.0 * r), s_, k2 / (8.0 * r * r)))
     (a1, d1, s1, q1), (a2, d2, s2, q2) = out
     n = rt.size
-    sign = sm[:, None] * sm[None, :] / xm.size**2
+    sign = -sm[:, None] * sm[None, :] / xm.size**2  # as one reflection, see above
     return PairTerms(
         (a1[:, :, None] * a2[:, None, :] * sign).reshape(n, -1),
         (d1[:, :, None] + d2[:, None, :]).reshape(n, -1),

@@ -99,3 +99,39 @@ def test_cylindrical_incidence_and_reciprocity() -> None:
     far = diffraction.wedge_diffraction(0.5, 3.0, r_in=1e9, r_out=0.7, **args)
     pw = diffraction.wedge_diffraction(0.5, 3.0, r_in=np.inf, r_out=0.7, **args)
     assert complex(far) == pytest.approx(complex(pw), rel=1e-6)
+
+
+def _wedge_series(k: float, rho: float, phi: float, phi0: float, n: float) -> complex:
+    """Exact total field of a plane wave exp(j k rho cos(phi - phi0)) on a Neumann wedge
+    with faces at 0 and n pi: the eigenfunction series (e.g. Bowman, Senior & Uslenghi,
+    *Electromagnetic and Acoustic Scattering by Simple Shapes*, 1969, ch. 6)
+    ``u = (2/n) sum_m eps_m j^nu J_nu(k rho) cos(nu phi0) cos(nu phi)``, nu = m/n,
+    eps_0 = 1, eps_m = 2 (for n = 1: incident + reflected wave; for n = 2 the Sommerfeld
+    solution above)."""
+    from scipy.special import jv
+
+    m = np.arange(int(3 * k * rho) + 60)
+    nu = m / n
+    eps = np.where(m == 0, 1.0, 2.0)
+    return complex(
+        (2 / n) * np.sum(eps * (1j**nu) * jv(nu, k * rho) * np.cos(nu * phi0) * np.cos(nu * phi))
+    )
+
+
+@pytest.mark.parametrize(
+    ("phi0_deg", "phi_deg"), [(135.0, 135.0), (60.0, 60.0), (30.0, 200.0), (60.0, 170.0)]
+)
+def test_90_degree_wedge_vs_eigenfunction_series(phi0_deg: float, phi_deg: float) -> None:
+    """n = 1.5 (hole corner, re-entrant plate corner): exact series minus GO equals the UTD
+    diffracted field to 2 % at k rho = 30 and 75, backscatter along the bisector
+    included (issue 7: the 6-10 dB the full wave finds above the ray model at such corners
+    is not an error of the scalar Neumann UTD)."""
+    n, k = 1.5, 250.0
+    phi0, phi = np.radians(phi0_deg), np.radians(phi_deg)
+    for kr in (30.0, 75.0):
+        rho = kr / k
+        exact = _wedge_series(k, rho, phi, phi0, n)
+        go = complex(_go_wedge(k, np.array(rho), np.array(phi), phi0, n))
+        d = complex(diffraction.wedge_diffraction(phi0, phi, n, k, np.inf, rho))
+        utd = d * np.exp(-1j * k * rho) / np.sqrt(rho)
+        assert abs((exact - go) - utd) < 0.02 * abs(utd)

@@ -48,7 +48,7 @@ def test_legs_tend_to_far_field_directivity() -> None:
     rng = np.random.default_rng(7)
     for a_tx, a_rx in rng.uniform(-np.pi, np.pi, (4, 2)):
         h = pair_transfer(leg_pair_terms(1000.0, a_tx, 1500.0, a_rx, **KW), K, 0.03)[0]
-        ff = -directivity(a_tx, K, **KW) * directivity(a_rx, K, **KW)
+        ff = directivity(a_tx, K, **KW) * directivity(a_rx, K, **KW)
         ff = ff * np.exp(-1j * K * 2500.0) / np.sqrt(1000.0 * 1500.0)
         scale = np.abs(directivity(0.0, K, **KW)) ** 2 / np.sqrt(1.5e6)
         assert np.max(np.abs(h - ff) / scale) < 1e-3
