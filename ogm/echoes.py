@@ -218,10 +218,10 @@ def _split(
     if not t.size:
         return t, amp
     sigma2 = noise_power(c, tpl)
-    frac = tpl.arrival(0.0, t0, fs)
+    t_first = tpl.arrival(0.0, t0, fs)  # time of index 0 of c
     ts: list[float] = []
     amps: list[float] = []
-    idx = (np.asarray(t) - frac) * fs
+    idx = (np.asarray(t) - t_first) * fs
     for i, (tk, ak) in enumerate(zip(t, amp, strict=True)):
         bounds = (
             float(idx[i - 1]) if i > 0 else -math.inf,
@@ -353,9 +353,9 @@ def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTabl
                     for ir, lev in zip((i1, i2), levels, strict=True)
                 )
                 if tpl is not None:
-                    sa = _split(mf_chunk[j, ia, i1], tpl, ta, aa, t0, fs, thr)
-                    sb = _split(mf_chunk[j, ia, i2], tpl, tb, ab, t0, fs, thr)
-                    (ta, aa), (tb, ab) = _agree(sa, (ta, aa), sb, (tb, ab), dmax)
+                    split1 = _split(mf_chunk[j, ia, i1], tpl, ta, aa, t0, fs, thr)
+                    split2 = _split(mf_chunk[j, ia, i2], tpl, tb, ab, t0, fs, thr)
+                    (ta, aa), (tb, ab) = _agree(split1, (ta, aa), split2, (tb, ab), dmax)
                 found = _pair(ta, aa, tb, ab, c, (x1, y1), (x2, y2), dmax, 0.5 / fs)
                 for direction in (1, -1):
                     sel = sorted((e for e in found if e[0] == direction), key=lambda e: e[1])

@@ -27,8 +27,10 @@ later, e.g. the edge echo and the edge + side-wall path of a corridor): the pair
 only if it explains clearly more than one echo does: ``Q2 - Q1 > max(k_n sigma^2,
 k_r Q1)`` (``sigma^2``, the noise power in the same units, from the median of ``|c|^2``;
 the relative term guards against the small shape mismatch of oblique echoes), with both
-amplitudes above the detection threshold. The first arrival of a reflector is the
-specular one (the shortest path), so the earlier component gives its range.
+amplitudes above the detection threshold, and only if a third echo would not explain
+clearly more again (then the cluster is not a pair). The first arrival of a reflector is
+the specular one (the shortest path), so the earlier component gives its range
+(:func:`ogm.echoes.extract_echoes` keeps it, and only where the other receiver agrees).
 """
 
 from __future__ import annotations
@@ -70,11 +72,11 @@ def analytic_xcorr(
     n_t = x.shape[-1]
     n = sfft.next_fast_len(n_t + max(w.size for w in ws) + max(abs(v) for v in sh), real=False)
     spec_x = sfft.rfft(x, n, axis=-1, workers=-1)
+    half = (n + 1) // 2  # bins 1 .. half - 1 have a negative twin (odd n: no Nyquist)
     out = []
     for w, shift in zip(ws, sh, strict=True):
         spec = spec_x * np.conj(sfft.rfft(w, n))
         full = np.zeros((*spec.shape[:-1], n), dtype=np.complex128)
-        half = (n + 1) // 2  # bins 1 .. half - 1 have a negative twin (odd n: no Nyquist)
         full[..., 0] = spec[..., 0]
         full[..., 1:half] = 2.0 * spec[..., 1:half]
         if n % 2 == 0:
@@ -116,6 +118,13 @@ class Template:
     @property
     def energy(self) -> float:
         return float(self.rho[0].real)
+
+    @property
+    def grid(self) -> tuple[int, int, int]:
+        """Samples: smallest and largest separation of a pair (``MIN_SEP``, ``MAX_SEP``
+        widths) and the step of the coarse delay search (a 40th of a width)."""
+        lo_sep = max(2, int(round(MIN_SEP * self.width)))
+        return lo_sep, max(lo_sep + 1, int(round(MAX_SEP * self.width))), max(1, self.width // 40)
 
     def shift(self, fs: float) -> int:
         """Samples by which :func:`analytic_xcorr` shifts ``c`` so that index j is the
@@ -181,11 +190,8 @@ def _third(c: np.ndarray, tpl: Template, a1: int, a2: int, q2: float, sigma2: fl
     """Model-order check of a resolved pair: does a third echo anywhere within
     ``MAX_SEP`` widths of the pair explain clearly more (the test of :func:`split_peak`
     with ``Q3`` over ``Q2``)? Then the pair is not a reliable model of the peak."""
-    w = tpl.width
     n = c.size
-    step = max(1, w // 40)
-    lo_sep = max(2, int(round(MIN_SEP * w)))
-    span = int(round(MAX_SEP * w))
+    lo_sep, span, step = tpl.grid
     k3 = np.arange(max(1, a1 - span), min(n - 1, a2 + span + 1), step)
     k3 = k3[(np.abs(k3 - a1) >= lo_sep) & (np.abs(k3 - a2) >= lo_sep)]
     if not k3.size:
@@ -226,10 +232,12 @@ def split_peak(
     """Test the echo detected near ``index`` (samples of ``c``) for two merged echoes.
 
     The peak of ``|c|`` within half a template width of ``index`` is the single-echo
-    estimate; the pair ``tau_1 < tau_2`` (``MIN_SEP`` to ``MAX_SEP`` widths apart,
-    bracketing that peak) that maximises ``Q2`` replaces it when all of: ``Q2 - Q1 >
-    max(K_NOISE sigma^2, K_REL Q1)``; both ``|A_k| >= height``; the pair fits the
-    matched-filter output around it (:func:`_fits`).
+    estimate. Unless a second echo added to it could not gain a ``SCREEN`` fraction of
+    the margin below (a cheap pre-screen), the pair ``tau_1 < tau_2`` (``MIN_SEP`` to
+    ``MAX_SEP`` widths apart, ``tau_1`` from one width before to half a width after the
+    peak) that maximises ``Q2`` replaces it when all of: ``Q2 - Q1 > max(K_NOISE
+    sigma^2, K_REL Q1)``; both ``|A_k| >= height``; no third echo would explain clearly
+    more again (:func:`_third`).
 
     ``bounds``: (lo, hi) indices of the neighbouring detections; both components stay more
     than ``MIN_SEP`` widths inside them (a split explains one merged peak, it must not
@@ -241,9 +249,7 @@ def split_peak(
     e = tpl.energy
     n = c.size
     w = tpl.width
-    lo_sep = max(2, int(round(MIN_SEP * w)))
-    hi_sep = max(lo_sep + 1, int(round(MAX_SEP * w)))
-    step = max(1, w // 40)
+    lo_sep, hi_sep, step = tpl.grid
     k0 = int(round(index))
     lo, hi = max(0, k0 - w // 2), min(n, k0 + w // 2 + 1)
     if hi <= lo:

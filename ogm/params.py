@@ -53,8 +53,8 @@ class MappingParams:
     resolve_overlaps : bool
         Test each detected peak for two merged echoes (a specular echo and a multipath
         arrival less than a burst later), by a least-squares fit of two copies of the
-        dataset's ``reference`` echo, and keep both (default True; needs a reference).
-        See :mod:`ogm.matched`.
+        dataset's ``reference`` echo, and time the echo by the first of the two (default
+        True; needs a reference). See :mod:`ogm.matched`.
     pair_tolerance : float
         s, slack added to the largest possible inter-receiver delay ``|R1 - R2| / c``.
     min_separation : float or None
