@@ -62,7 +62,7 @@ def test_matched_reflectors_are_first_order_paths_of_the_simulator(lab_run):
 
 def test_paper_lab_range_accuracy(lab_run):
     """Paper 4.2 / Fig. 14b: range sigma <= 1.7 mm, |bias| < 1 mm at 30 dB. Measured on
-    seed 0: sigma 1.20 mm, bias -0.14 mm (2.39 mm before the two-echo fit of
+    seed 0: sigma 1.45 mm, bias -0.36 mm (2.39 mm before the two-echo fit of
     ogm.matched separated the edge + side-wall multipath from the edge echo)."""
     r = lab_run.scores["range"]
     assert lab_run.scores["inputs"]["overrides"] == {}
@@ -88,8 +88,8 @@ def test_paper_fea_hole_and_cut_found(fea_run):
 def test_calibrated_lab_scenario_range_sigma_near_the_paper(lab_v2_run):
     """Issue 8: paper-lab-plate-v2 (v1 plus the laboratory error sources, sizes from their
     reasons in its description) gives a range sigma within 30 % of the paper's 1.7 mm
-    (Fig. 14b). Measured on seed 0: 1.96 mm; v1 without the sources gives 1.20 mm
-    (docs/errors.md)."""
+    (Fig. 14b). Measured on seed 0: 2.08 mm (seeds 1, 2: 2.21, 1.87); v1 without the
+    sources gives 1.45 mm (docs/errors.md)."""
     r = lab_v2_run.scores["range"]
     assert r["n"] >= 50
     assert 0.7 * PAPER_SIGMA_MM <= r["sigma_mm"] <= 1.3 * PAPER_SIGMA_MM
