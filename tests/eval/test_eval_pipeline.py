@@ -73,7 +73,7 @@ def test_paper_lab_range_accuracy(lab_run):
 
 @pytest.mark.xfail(
     reason="measured on paper-fea-plate-v1 seed 0: hole recall 0.69 (sides: bottom 1.00, "
-    "left 1.00, right 0.73, top 0.06), cut 0.92: the hole's top side is seen only from the "
+    "left 1.00, right 0.72, top 0.04), cut 0.91: the hole's top side is seen only from the "
     "25 cm corridor, 8 cm behind the sensor, where its echo (50 us) and the top edge's (17 cm "
     "ahead, 106 us) overlap within the 6-period EMAT's ~125 us echo and the direct signal's "
     "tail; a second corridor pass at y = 0.93 m gives 0.75 (not adopted: F1 falls to 0.64)",
