@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import os
 import zlib
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +31,7 @@ __all__ = [
     "FORMAT",
     "FORMAT_VERSION",
     "ARRIVAL_COLUMNS",
+    "DatasetContent",
     "DatasetWriter",
     "encode_chunk",
     "part_path",
@@ -100,6 +102,33 @@ def _phony_dim(
     return ds
 
 
+@dataclass(frozen=True)
+class DatasetContent:
+    """Everything a dataset file holds besides the A-scans and arrival truth rows
+    (written by :meth:`DatasetWriter.open`; docs/dataset.md).
+
+    Attributes
+    ----------
+    attrs : dict, root attributes (``scenario_toml``, ``seed``, ``software``, ...)
+    time : (T,) s; poses : (P, 3) believed poses, m, m, rad; arrangements : (A,) rad
+    receiver_offset : (R, 2) m; generator_offset : (2,) m (sensor frame)
+    excitation : (E,) samples; reference : (N,) noise-free reference echo
+    reflectors : columns of ``truth/reflectors`` (:func:`reflector_columns`)
+    true_poses : (P, 3) or None, ``truth/pose`` when odometry errors are simulated
+    """
+
+    attrs: dict[str, Any]
+    time: NDArray[np.float64]
+    poses: NDArray[np.float64]
+    arrangements: NDArray[np.float64]
+    receiver_offset: NDArray[np.float64]
+    generator_offset: NDArray[np.float64]
+    excitation: NDArray[np.float64]
+    reference: NDArray[np.float64]
+    reflectors: dict[str, NDArray[Any]]
+    true_poses: NDArray[np.float64] | None = None
+
+
 class DatasetWriter:
     """Write a dataset pose by pose.
 
@@ -113,22 +142,7 @@ class DatasetWriter:
 
     # ---- construction ------------------------------------------------------------------
     @classmethod
-    def open(
-        cls,
-        path: Path,
-        *,
-        attrs: dict[str, Any],
-        time: NDArray[np.float64],
-        poses: NDArray[np.float64],
-        arrangements: NDArray[np.float64],
-        receiver_offset: NDArray[np.float64],
-        generator_offset: NDArray[np.float64],
-        excitation: NDArray[np.float64],
-        reference: NDArray[np.float64],
-        reflectors: dict[str, NDArray[Any]],
-        true_poses: NDArray[np.float64] | None = None,
-        resume: bool = False,
-    ) -> DatasetWriter:
+    def open(cls, path: Path, content: DatasetContent, *, resume: bool = False) -> DatasetWriter:
         """Create ``PATH.part`` or, with ``resume``, reopen a matching one.
 
         A partial file whose ``scenario_toml`` or ``seed`` differ from ``attrs`` is not
@@ -146,7 +160,7 @@ class DatasetWriter:
                 f = None
             if f is not None:
                 for key in ("scenario_toml", "seed", "software"):
-                    if f.attrs.get(key) != attrs.get(key):
+                    if f.attrs.get(key) != content.attrs.get(key):
                         f.close()
                         raise SimulationInputError(
                             f"{part}: cannot resume, its {key} differs from this run's; "
@@ -162,19 +176,7 @@ class DatasetWriter:
                     f.close()
         f = h5py.File(part, "w", track_order=True)
         try:
-            cls._create(
-                f,
-                attrs,
-                time,
-                poses,
-                arrangements,
-                receiver_offset,
-                generator_offset,
-                excitation,
-                reference,
-                reflectors,
-                true_poses,
-            )
+            cls._create(f, content)
         except BaseException:
             f.close()
             part.unlink(missing_ok=True)
@@ -183,36 +185,24 @@ class DatasetWriter:
         return cls(f, path)
 
     @staticmethod
-    def _create(
-        f: h5py.File,
-        attrs: dict[str, Any],
-        time: NDArray[np.float64],
-        poses: NDArray[np.float64],
-        arrangements: NDArray[np.float64],
-        receiver_offset: NDArray[np.float64],
-        generator_offset: NDArray[np.float64],
-        excitation: NDArray[np.float64],
-        reference: NDArray[np.float64],
-        reflectors: dict[str, NDArray[Any]],
-        true_poses: NDArray[np.float64] | None,
-    ) -> None:
+    def _create(f: h5py.File, dc: DatasetContent) -> None:
         f.attrs["format"] = FORMAT
         f.attrs["format_version"] = np.int64(FORMAT_VERSION)
-        for k, v in attrs.items():
+        for k, v in dc.attrs.items():
             f.attrs[k] = v
-        P, A, R, T = len(poses), len(arrangements), len(receiver_offset), len(time)
-        pose = f.create_dataset("pose", data=np.asarray(poses, np.float64))
+        P, A, R, T = len(dc.poses), len(dc.arrangements), len(dc.receiver_offset), len(dc.time)
+        pose = f.create_dataset("pose", data=np.asarray(dc.poses, np.float64))
         _scale(pose, "pose", 0)
-        arr = f.create_dataset("arrangement", data=np.asarray(arrangements, np.float64))
+        arr = f.create_dataset("arrangement", data=np.asarray(dc.arrangements, np.float64))
         _scale(arr, "arrangement", 1)
         arr.attrs["units"] = "rad"
         rec = _phony_dim(f, "receiver", R, 2)
-        tim = f.create_dataset("time", data=np.asarray(time, np.float64))
+        tim = f.create_dataset("time", data=np.asarray(dc.time, np.float64))
         _scale(tim, "time", 3)
         tim.attrs["units"] = "s"
         comp = _phony_dim(f, "pose_component", 3, 4)
         xy = _phony_dim(f, "xy", 2, 5)
-        ext = _phony_dim(f, "excitation_time", len(excitation), 6)
+        ext = _phony_dim(f, "excitation_time", len(dc.excitation), 6)
         pose.attrs["_Netcdf4Coordinates"] = np.array([0, 4], dtype=np.int32)
         pose.attrs["units"] = "m, m, rad"
         pose.attrs["description"] = "believed pose (odometry): x, y, heading"
@@ -230,17 +220,17 @@ class DatasetWriter:
         a.attrs["units"] = "reference units (noise-free reference echo peak = 1)"
         for i, s in enumerate((pose, arr, rec, tim)):
             a.dims[i].attach_scale(s)
-        ro = f.create_dataset("receiver_offset", data=np.asarray(receiver_offset, np.float64))
+        ro = f.create_dataset("receiver_offset", data=np.asarray(dc.receiver_offset, np.float64))
         ro.dims[0].attach_scale(rec)
         ro.dims[1].attach_scale(xy)
         ro.attrs["units"] = "m"
-        go = f.create_dataset("generator_offset", data=np.asarray(generator_offset, np.float64))
+        go = f.create_dataset("generator_offset", data=np.asarray(dc.generator_offset, np.float64))
         go.dims[0].attach_scale(xy)
         go.attrs["units"] = "m"
-        ex = f.create_dataset("excitation", data=np.asarray(excitation, np.float64))
+        ex = f.create_dataset("excitation", data=np.asarray(dc.excitation, np.float64))
         ex.dims[0].attach_scale(ext)
-        ref = f.create_dataset("reference", data=np.asarray(reference, np.float32))
-        ref.dims[0].attach_scale(_phony_dim(f, "reference_time", len(reference), 7))
+        ref = f.create_dataset("reference", data=np.asarray(dc.reference, np.float32))
+        ref.dims[0].attach_scale(_phony_dim(f, "reference_time", len(dc.reference), 7))
         ref.attrs["description"] = (
             "noise-free reference echo: free edge at normal incidence, reference_distance "
             "from the generator, on axis, monostatic; samples from t = 0 at sample_rate"
@@ -248,8 +238,8 @@ class DatasetWriter:
         ref.attrs["units"] = a.attrs["units"]
 
         truth = f.create_group("truth", track_order=True)
-        if true_poses is not None:
-            tp = truth.create_dataset("pose", data=np.asarray(true_poses, np.float64))
+        if dc.true_poses is not None:
+            tp = truth.create_dataset("pose", data=np.asarray(dc.true_poses, np.float64))
             tp.dims[0].attach_scale(pose)
             tp.dims[1].attach_scale(comp)
         g = truth.create_group("arrivals", track_order=True)
@@ -268,9 +258,9 @@ class DatasetWriter:
         g["time"].attrs["units"] = "s"
         g["path_length"].attrs["units"] = "m"
         rg = truth.create_group("reflectors", track_order=True)
-        n = len(reflectors["id"])
+        n = len(dc.reflectors["id"])
         rrow = _phony_dim(rg, "segment", n, 0)
-        for name, values in reflectors.items():
+        for name, values in dc.reflectors.items():
             if values.dtype.kind in "US":
                 c = rg.create_dataset(name, data=values.astype(object), dtype=h5py.string_dtype())
             else:

@@ -685,7 +685,7 @@ def simulate_fullwave_dataset(
     :class:`FullWaveSimulator` in reference units, then the scenario's electronics (noise,
     dead zone, digitiser) with the same per-pose seeds unless ``noise=False``.
     """
-    from .dataset import DatasetWriter, reflector_columns
+    from .dataset import DatasetContent, DatasetWriter, reflector_columns
     from .simulate import PoseSimulator
 
     out = Path(path)
@@ -698,8 +698,7 @@ def simulate_fullwave_dataset(
     attrs["software"] = attrs["software"] + " fullwave (devito)"
     attrs["simulator"] = "fullwave"
     attrs["fullwave_spacing"] = float(spacing)
-    writer = DatasetWriter.open(
-        out,
+    content = DatasetContent(
         attrs=attrs,
         time=ray.time,
         poses=ray.poses,
@@ -710,6 +709,7 @@ def simulate_fullwave_dataset(
         reference=fw.reference,
         reflectors=reflector_columns(refl),
     )
+    writer = DatasetWriter.open(out, content)
     try:
         for i in range(len(ray.poses)):
             rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(i,)))

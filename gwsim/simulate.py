@@ -23,7 +23,13 @@ import scenarios
 from scenarios import Scenario
 
 from . import errors_model
-from .dataset import ARRIVAL_COLUMNS, DatasetWriter, encode_chunk, reflector_columns
+from .dataset import (
+    ARRIVAL_COLUMNS,
+    DatasetContent,
+    DatasetWriter,
+    encode_chunk,
+    reflector_columns,
+)
 from .electronics import Electronics
 from .errors import SimulationInputError
 from .paths import PathGeometry, RayPath, trace_paths
@@ -271,8 +277,7 @@ def simulate_dataset(
     sim = PoseSimulator(scenario)
     sim.realise(seed)
     refl = scenarios.reflectors(scenario)
-    writer = DatasetWriter.open(
-        out,
+    content = DatasetContent(
         attrs=sim.file_attrs(seed),
         time=sim.time,
         poses=sim.poses,
@@ -283,8 +288,8 @@ def simulate_dataset(
         reference=sim.synth.reference,
         reflectors=reflector_columns(refl),
         true_poses=sim.true_poses,
-        resume=resume,
     )
+    writer = DatasetWriter.open(out, content, resume=resume)
     try:
         from tqdm import tqdm
 
