@@ -391,13 +391,19 @@ class Synthesizer:
         return PairTerms(*fields_)
 
     def _direct(self, mode: ModeBand, offset: tuple[float, float]) -> NDArray[np.complex128]:
-        """Exact footprint-to-footprint coupling of the direct path (cached per offset)."""
-        key = (mode.name, round(offset[0], 12), round(offset[1], 12))
+        """Exact footprint-to-footprint coupling of the direct path (cached per offset).
+
+        The offset (m, from the path's length and departure, so with ~1e-16 m of rounding
+        that differs between poses) is rounded to 1e-12 m and the coupling computed from
+        the rounded value: the cached result then does not depend on which pose filled
+        the cache first, and a dataset is bit-identical for any number of workers."""
+        off = (round(offset[0], 12), round(offset[1], 12))
+        key = (mode.name, *off)
         hit = self._direct_cache.get(key)
         if hit is None:
             t = self.scenario.transducer
             hit = direct_coupling(
-                mode.k, offset, wavelength=t.wavelength, periods=t.periods, aperture=t.aperture
+                mode.k, off, wavelength=t.wavelength, periods=t.periods, aperture=t.aperture
             )
             self._direct_cache[key] = hit
         return hit

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 from simcases import rectangle
 
+import scenarios
 from gwsim.dataset import part_path
 from gwsim.errors import SimulationInputError
 from gwsim.simulate import simulate_dataset
@@ -99,6 +100,24 @@ def test_same_seed_same_bits_any_workers(tmp_path: Path) -> None:
     c = simulate_dataset(s, tmp_path / "c.h5", seed=12, workers=1, progress=False)
     with h5py.File(a) as fa, h5py.File(c) as fc:
         assert not np.array_equal(fa["ascan"][()], fc["ascan"][()])
+
+
+def test_same_bits_any_workers_with_near_field_direct_coupling(tmp_path: Path) -> None:
+    """The exact direct coupling is cached per sensor offset; the offset comes from each
+    pose's path geometry with ~1e-16 m of rounding, so the cached value must not depend on
+    which pose a worker simulated first (it did: truth/arrivals/amplitude differed by
+    1e-15 between 1 and 2 workers on this 19-pose path with a turn)."""
+    s = scenarios.load(
+        "paper-lab-plate-v1",
+        {
+            "robot.path": [[0.25, 0.3], [0.75, 0.3], [0.75, 0.7]],
+            "acquisition.duration": 0.6e-3,
+            "robot.step": 0.05,
+        },
+    )
+    a = simulate_dataset(s, tmp_path / "a.h5", seed=1, workers=1, progress=False)
+    b = simulate_dataset(s, tmp_path / "b.h5", seed=1, workers=2, progress=False)
+    _assert_same(a, b)
 
 
 def test_failed_run_leaves_no_output(tmp_path: Path) -> None:
