@@ -208,16 +208,16 @@ def _template(ds: Dataset, p: MappingParams) -> Template | None:
 
 
 def _split(
-    c: np.ndarray, tpl: Template, t: np.ndarray, amp: np.ndarray, t0: float, fs: float,
-    thr: float,
+    c: np.ndarray, tpl: Template, sigma2: float, t: np.ndarray, amp: np.ndarray, t0: float,
+    fs: float, thr: float,
 ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """Peaks (times s, amplitudes) of one receiver, each merged pair replaced by its
     first arrival (:func:`ogm.matched.split_peak` on the matched-filter output ``c``):
     the specular echo of a reflector is its shortest path, the later component a
-    multipath arrival (edge + side wall) that biased the merged peak late."""
+    multipath arrival (edge + side wall) that biased the merged peak late. ``sigma2``:
+    the noise power of ``c`` (:func:`ogm.matched.noise_power`)."""
     if not t.size:
         return t, amp
-    sigma2 = noise_power(c, tpl)
     t_first = tpl.arrival(0.0, t0, fs)  # time of index 0 of c
     ts: list[float] = []
     amps: list[float] = []
@@ -322,6 +322,7 @@ def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTabl
             (z_chunk,) = analytic_xcorr(xbp, [ds.excitation])
         else:
             z_chunk, mf_chunk = analytic_xcorr(xbp, [ds.excitation, tpl.wave], [0, tpl.shift(fs)])
+            mf_noise = noise_power(mf_chunk, tpl)
         env_chunk, noise_chunk = _envelope_noise(z_chunk)
         for j in range(chunk.shape[0]):
             ip = ip0 + j
@@ -353,8 +354,9 @@ def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTabl
                     for ir, lev in zip((i1, i2), levels, strict=True)
                 )
                 if tpl is not None:
-                    split1 = _split(mf_chunk[j, ia, i1], tpl, ta, aa, t0, fs, thr)
-                    split2 = _split(mf_chunk[j, ia, i2], tpl, tb, ab, t0, fs, thr)
+                    n1, n2 = (float(mf_noise[j, ia, i]) for i in (i1, i2))
+                    split1 = _split(mf_chunk[j, ia, i1], tpl, n1, ta, aa, t0, fs, thr)
+                    split2 = _split(mf_chunk[j, ia, i2], tpl, n2, tb, ab, t0, fs, thr)
                     (ta, aa), (tb, ab) = _agree(split1, (ta, aa), split2, (tb, ab), dmax)
                 found = _pair(ta, aa, tb, ab, c, (x1, y1), (x2, y2), dmax, 0.5 / fs)
                 for direction in (1, -1):

@@ -82,11 +82,14 @@ def analytic_xcorr(
         if n % 2 == 0:
             full[..., n // 2] = spec[..., n // 2]
         z = sfft.ifft(full, axis=-1, workers=-1)
+        c = np.empty((*z.shape[:-1], n_t), dtype=np.complex128)
         if shift > 0:  # lags -shift .. n_t - 1 - shift; negative ones wrap to the end
-            z = np.concatenate([z[..., n - shift :], z[..., : max(0, n_t - shift)]], axis=-1)
-        elif shift < 0:
-            z = z[..., -shift:]
-        out.append(np.ascontiguousarray(z[..., :n_t]))
+            m = min(shift, n_t)
+            c[..., :m] = z[..., n - shift : n - shift + m]
+            c[..., m:] = z[..., : n_t - m]
+        else:
+            c[...] = z[..., -shift : n_t - shift]
+        out.append(c)
     return out
 
 
@@ -213,11 +216,11 @@ def _parabola(ym: float, y0: float, yp: float) -> float:
     return float(np.clip(0.5 * (ym - yp) / den, -0.5, 0.5)) if den < 0 else 0.0
 
 
-def noise_power(c: np.ndarray, tpl: Template) -> float:
+def noise_power(c: np.ndarray, tpl: Template) -> np.ndarray:
     """Noise power ``sigma^2`` in the units of ``Q`` (white noise: ``E|c|^2 = 2 sigma^2
-    rho(0)``), from the median of ``|c|^2`` over the record (echoes are sparse; for a
-    complex Gaussian, ``median |c|^2 = ln 2 E|c|^2``)."""
-    return float(np.median(np.abs(c) ** 2)) / (2.0 * math.log(2.0) * tpl.energy)
+    rho(0)``), from the median of ``|c|^2`` over the record (last axis; echoes are sparse;
+    for a complex Gaussian, ``median |c|^2 = ln 2 E|c|^2``). Shape ``c.shape[:-1]``."""
+    return np.asarray(np.median(np.abs(c) ** 2, axis=-1) / (2.0 * math.log(2.0) * tpl.energy))
 
 
 def split_peak(
