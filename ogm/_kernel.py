@@ -391,16 +391,13 @@ def _occ_row(
     ct: float, st: float, u1x: float, u1y: float, u2x: float, u2y: float,
     ez_c: np.ndarray, brows_c: np.ndarray, beta: float, h: float, inv2s2: float,
     l_occ: float, l0: float, lmin: float, lmax: float, evidence: bool,
-    rec_col: np.ndarray, rec_inc: np.ndarray, pos: int,
 ) -> int:  # fmt: skip
     """Occupied bands ``|r - z_k| < alpha / 2`` of one cone on one row (a few cells),
     scalar float64, the reference's formula: ``|phi|`` as ``atan(|v| / u)`` in the beam
     frame (Cephes ``atan``, ~1e-16, reduced only beyond 0.66; cells with ``u <= 0`` are
     outside any cone with beta < pi/2) and ``exp``; band k only on its rows
     ``brows_c[k]``. ``evidence``: add the bare increment (no ``l0``, no clamping), for
-    the shadow evidence grid. Each cell's column and increment are also recorded in
-    ``rec_col[pos + i]``, ``rec_inc[pos + i]`` (i-th cell of this call) while that slot
-    exists (pass empty arrays not to record)."""
+    the shadow evidence grid."""
     kmax = ez_c.shape[0]
     n_row = 0
     for k in range(kmax):
@@ -447,9 +444,6 @@ def _occ_row(
                 if earlier:
                     continue
                 inc = l_occ * math.exp(-(aphi * aphi) * inv2s2)
-                if pos + n_row < rec_col.shape[0]:
-                    rec_col[pos + n_row] = ix
-                    rec_inc[pos + n_row] = inc
                 if evidence:
                     row[ix] = np.float32(np.float64(row[ix]) + inc)
                 else:
@@ -557,13 +551,8 @@ def _row(
     lim_c: np.ndarray,
     nb: int,
     lim_min: float,
-    bands: bool,
-    no_rec_i: np.ndarray,
-    no_rec_f: np.ndarray,
 ) -> int:
-    """Apply one cone to one grid row; return the cells updated. ``bands``: also its
-    occupied bands (else the caller replays them from the evidence pass's record;
-    ``no_rec_*`` are empty arrays, for :func:`_occ_row`).
+    """Apply one cone to one grid row; return the cells updated.
 
     ``shadow``: a free cell is updated only if ``r <= limit[bin]`` (the cone's shadow
     limits ``lim_c[:nb]``, ``nb`` bins across ``[-beta, beta]``, finite, ``lim_min`` their
@@ -589,10 +578,8 @@ def _row(
                                 l_free, l0, lmin, lmax)  # fmt: skip
                     n_row += c1 - c0 + 1
     # pass 2: occupied bands
-    if bands:
-        n_row += _occ_row(row, iy, dy, nx, x0, res, ax, ct, st, u1x, u1y, u2x, u2y, ez_c,
-                          brows_c, beta, h, inv2s2, l_occ, l0, lmin, lmax, False, no_rec_i,
-                          no_rec_f, 0)  # fmt: skip
+    n_row += _occ_row(row, iy, dy, nx, x0, res, ax, ct, st, u1x, u1y, u2x, u2y, ez_c, brows_c,
+                      beta, h, inv2s2, l_occ, l0, lmin, lmax, False)  # fmt: skip
     return n_row
 
 
@@ -619,11 +606,6 @@ def apply_cones(
     shadow: bool,
     tab: np.ndarray,
     nk: np.ndarray,
-    rec_cone: np.ndarray,
-    rec_col: np.ndarray,
-    rec_inc: np.ndarray,
-    rec_n: np.ndarray,
-    c_base: int,
 ) -> int:
     """Apply cones to a (ny, nx) float32 log-odds grid in place; return cell updates.
 
@@ -638,13 +620,6 @@ def apply_cones(
     :func:`shadow_limits` (``nk[c]`` ray bins), and a free cell of cone c is updated only
     if ``r <= tab[c, bin]``. Without shadowing pass ``tab`` of shape (n_cones, 1) and any
     ``nk``.
-
-    ``rec_*``: the occupied band cells recorded by :func:`occupied_evidence` for these
-    cones (cone ``c`` here is ``c_base + c`` there). A row with ``rec_n[iy] >= 0``
-    replays them (the same cells and increments, in cone order, each right after the
-    cone's free run as when computed) instead of computing its bands again: the bands'
-    ``exp`` and ``atan`` per cell were about a quarter of the shadowed map's time, spent
-    twice. ``rec_n`` of size 0 (or -1 for a row whose record overflowed): computed.
     """
     ny, nx = grid.shape
     h = 0.5 * alpha
@@ -695,19 +670,11 @@ def apply_cones(
     # chunks of prange across threads.
     stride = _row_stride(ny)
     counts = np.zeros(ny, dtype=np.int64)
-    no_rec_i = np.empty(0, dtype=np.int32)
-    no_rec_f = np.empty(0)
     for i in prange(ny):
         iy = (i * stride) % ny
         yc = y0 + (iy + 0.5) * res
         row = grid[iy]
         acc = 0
-        n_rec = rec_n[iy] if rec_n.shape[0] > 0 else -1
-        # the record of this row's bands holds all cones of the evidence pass in order;
-        # skip to the first entry of this call's cones
-        cur = 0
-        while cur < n_rec and rec_cone[iy, cur] < c_base:
-            cur += 1
         for c in range(n):
             if iy < rows[c, 0] or iy > rows[c, 1]:
                 continue
@@ -717,15 +684,7 @@ def apply_cones(
                 geo[c, 2], geo[c, 3], geo[c, 4], geo[c, 5], ez[c], brows[c],
                 free_row, geo[c, 8], beta, tanb, z_max, h, inv2s2,
                 l_occ, l_free, l0, lmin, lmax, shadow, lims[c], nk[c], geo[c, 9],
-                n_rec < 0, no_rec_i, no_rec_f,
             )  # fmt: skip
-            # the recorded bands (the clamped update of _occ_row, same increments)
-            while cur < n_rec and rec_cone[iy, cur] == c_base + c:
-                ix = rec_col[iy, cur]
-                new = min(max(np.float64(row[ix]) + rec_inc[iy, cur] - l0, lmin), lmax)
-                row[ix] = np.float32(new)
-                cur += 1
-                acc += 1
         counts[iy] = acc
     return counts.sum()
 
@@ -734,20 +693,13 @@ def apply_cones(
 def occupied_evidence(
     ev: np.ndarray, x0: float, y0: float, res: float, cx: np.ndarray, cy: np.ndarray,
     ctheta: np.ndarray, ez: np.ndarray, beta: float, z_max: float, alpha: float,
-    sigma: float, l_occ: float, rec_cone: np.ndarray, rec_col: np.ndarray,
-    rec_inc: np.ndarray, rec_n: np.ndarray,
+    sigma: float, l_occ: float,
 ) -> None:  # fmt: skip
     """Shadow pass 1: add every cone's occupied increments (the bands of
     :func:`apply_cones`, same formula) to the float32 grid ``ev`` in place, without
     ``l0`` and without clamping. Rows in parallel, cones in order: bit-identical for any
     thread count (and the sum does not depend on the order of measurements beyond float32
-    rounding, which is fixed by the cone order).
-
-    Each row's band cells are also recorded, in cone order, for :func:`apply_cones` to
-    replay: ``rec_cone[iy, i]``, ``rec_col[iy, i]``, ``rec_inc[iy, i]`` (the float64
-    increment) for ``i < rec_n[iy]``; ``rec_n[iy] = -1`` when the row has more cells
-    than the ``rec_col.shape[1]`` slots (that row's bands are then computed again).
-    Arrays of shape (ny, 0) record nothing."""
+    rounding, which is fixed by the cone order)."""
     ny, nx = ev.shape
     h = 0.5 * alpha
     inv2s2 = 1.0 / (2.0 * sigma * sigma)
@@ -774,20 +726,13 @@ def occupied_evidence(
         iy = (i * stride) % ny
         yc = y0 + (iy + 0.5) * res
         row = ev[iy]
-        rc, rx, ri = rec_cone[iy], rec_col[iy], rec_inc[iy]
-        cap = rx.shape[0]
-        pos = 0
         for c in range(n):
             if iy < rows[c, 0] or iy > rows[c, 1]:
                 continue
-            m = _occ_row(row, iy, yc - cy[c], nx, x0, res, cx[c], geo[c, 4], geo[c, 5],
-                         geo[c, 0], geo[c, 1], geo[c, 2], geo[c, 3], ez[c], brows[c], beta,
-                         h, inv2s2, l_occ, 0.0, 0.0, 0.0, True, rx, ri, pos)  # fmt: skip
-            for q in range(pos, min(pos + m, cap)):
-                rc[q] = c
-            pos += m
-        if rec_n.shape[0] > 0:
-            rec_n[iy] = pos if pos <= cap else -1
+            _occ_row(row, iy, yc - cy[c], nx, x0, res, cx[c], geo[c, 4], geo[c, 5],
+                     geo[c, 0], geo[c, 1], geo[c, 2], geo[c, 3], ez[c], brows[c], beta, h,
+                     inv2s2,
+                     l_occ, 0.0, 0.0, 0.0, True)  # fmt: skip
 
 
 #: Side (cells) of the blocks of :func:`block_distance`.

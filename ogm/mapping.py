@@ -150,60 +150,20 @@ def _no_echo_range(params: MappingParams) -> float:
     return min(params.z_max, params.no_echo_range)
 
 
-#: Band cells recorded per grid row by the evidence pass, per column of the grid: rows
-#: with more are computed again in the update (on paper-fea-plate-v1 16 of 1100 rows,
-#: those along the plate's top and bottom edges, which 90 deg cones' bands run along).
-_BAND_RECORD_PER_COLUMN = 4.0
-#: At most this many recorded cells in all (16 bytes each; address space, of which only
-#: the pages that rows fill are touched): on larger grids rows get fewer slots.
-_BAND_RECORD_MAX = 1 << 23
-
-#: The band cells of each row, recorded by the evidence pass for the update to replay:
-#: (cone, column, increment, count per row); see :func:`ogm._kernel.occupied_evidence`.
-BandRecord = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
-
-
-def _no_record(ny: int) -> BandRecord:
-    return (
-        np.empty((ny, 0), dtype=np.int32),
-        np.empty((ny, 0), dtype=np.int32),
-        np.empty((ny, 0)),
-        np.empty(0, dtype=np.int64),
-    )
-
-
-def _evidence(
-    grid: GridSpec, cones: Cones, params: MappingParams, record: bool
-) -> tuple[np.ndarray, BandRecord]:
-    from ._kernel import occupied_evidence as kernel
-
-    assert params.beta is not None and params.sigma is not None
-    ny, nx = grid.shape
-    ev = np.zeros(grid.shape, dtype=np.float32)
-    if record:
-        # np.empty: only the pages a row's cells reach are ever touched
-        cap = max(16, min(int(_BAND_RECORD_PER_COLUMN * nx), _BAND_RECORD_MAX // ny))
-        rec: BandRecord = (
-            np.empty((ny, cap), dtype=np.int32),
-            np.empty((ny, cap), dtype=np.int32),
-            np.empty((ny, cap)),
-            np.empty(ny, dtype=np.int64),
-        )
-    else:
-        rec = _no_record(ny)
-    x, y, th, ez = _arrays(cones)
-    kernel(
-        ev, grid.origin[0], grid.origin[1], grid.resolution, x, y, th, ez, params.beta,
-        params.z_max, params.alpha, params.sigma, params.l_occ, *rec,
-    )  # fmt: skip
-    return ev, rec
-
-
 def occupied_evidence(grid: GridSpec, cones: Cones, params: MappingParams) -> np.ndarray:
     """Shadow pass 1: the sum of every cone's occupied increments (the Gaussian bands of
     the inverse sensor model), a float32 grid without ``l0`` and without clamping. It does
     not depend on the order of the cones (up to float32 rounding)."""
-    return _evidence(grid, cones, params, record=False)[0]
+    from ._kernel import occupied_evidence as kernel
+
+    assert params.beta is not None and params.sigma is not None
+    ev = np.zeros(grid.shape, dtype=np.float32)
+    x, y, th, ez = _arrays(cones)
+    kernel(
+        ev, grid.origin[0], grid.origin[1], grid.resolution, x, y, th, ez, params.beta,
+        params.z_max, params.alpha, params.sigma, params.l_occ,
+    )  # fmt: skip
+    return ev
 
 
 def shadow_limits(
@@ -258,12 +218,9 @@ def apply_cones_to_grid(
         raise MappingInputError("log_odds must be a float32 array of the grid's shape")
     if not log_odds.flags.c_contiguous:
         raise MappingInputError("log_odds must be C-contiguous")
-    # Computing the evidence here also records each cone's band cells, which the update
-    # then replays instead of computing them again (given ``evidence``, it computes them)
-    rec = _no_record(grid.shape[0])
     if params.shadowing:
         if evidence is None:
-            evidence, rec = _evidence(grid, cones, params, record=True)
+            evidence = occupied_evidence(grid, cones, params)
         elif evidence.shape != grid.shape:
             raise MappingInputError("evidence must have the grid's shape")
     x, y, th, ez = _arrays(cones)
@@ -308,8 +265,6 @@ def apply_cones_to_grid(
                 params.shadowing,
                 tab,
                 nk,
-                *rec,
-                a,
             )  # fmt: skip
         )
     return total
