@@ -286,15 +286,25 @@ def _free_run_f32_sh(
     shadow limit of the ray bin of its angle phi (``rb.size`` bins of equal width across
     ``[-b, b]``, ``kb = rb.size / (2 b)``; phi from the same float32 ``atanf``).
     Branch-free (a select and a gather). ``rb`` finite (``_F32_MAX`` for unblocked bins).
-    Returns the cells updated."""
+    Returns the cells updated.
+
+    Every lane is 32 bits wide (the counter, the bin index, the count), so that LLVM
+    runs 16 cells a 512-bit vector with a dword gather: one 64-bit value in the loop
+    halves that to 8 (numba adds two int32 in int64, hence the explicit ``np.int32(cnt
+    + ...)``; an index not known to be below 2^31 is gathered with 64-bit offsets, hence
+    the mask, a no-op). That took this loop from 8 to 16 cells a vector (1.2x for the
+    shadowed update, one thread); it also changes the float32 rounding of its division
+    from ``vrcpps`` (ymm) to ``vrcp14ps`` (zmm), the one :func:`_free_run_f32` uses,
+    so that free cells are computed alike on both paths (paper-fea-plate-v1: 3637 of
+    1.4e6 cells change, by at most 3.6e-7; the updated cells are the same)."""
     _simd_hints()  # type: ignore[call-arg]
     dy2 = dy * dy
     dyst = dy * st
     dyct = dy * ct
     last = np.uint32(rb.shape[0] - 1)
     seg = row[c0 : c1 + 1]
-    cnt = np.int32(0)  # 32-bit lanes throughout, so that the loop runs 16 cells a vector
-    for k in range(seg.shape[0]):
+    cnt = np.int32(0)
+    for k in range(np.int32(seg.shape[0])):
         dx = dx0 + np.float32(k) * rs
         r = np.sqrt(dx * dx + dy2)
         u = dx * ct + dyst
@@ -306,13 +316,14 @@ def _free_run_f32_sh(
         t = (phi + b) * kb
         bi = np.uint32(t if t > np.float32(0.0) else np.float32(0.0))  # unsigned: no
         bi = bi if bi < last else last  # negative-index wraparound in the gather
+        bi = bi & np.uint32(0x7FFFFFFF)  # known < 2^31: 32-bit gather offsets
         old = seg[k]
         v = old + (k0 + kr * r + kp * aphi)
         v = lo if v < lo else v
         v = hi if v > hi else v
         free = r <= rb[bi]
         seg[k] = v if free else old
-        cnt += np.int32(1) if free else np.int32(0)
+        cnt = np.int32(cnt + (np.int32(1) if free else np.int32(0)))
     return int(cnt)
 
 
