@@ -217,7 +217,7 @@ def _free_run_f32(
     dyst = dy * st
     dyct = dy * ct
     seg = row[c0 : c1 + 1]  # 0-based view: no wraparound test, so LLVM vectorises
-    for k in range(seg.shape[0]):
+    for k in range(np.int32(seg.shape[0])):  # int32: one conversion a vector, not two
         dx = dx0 + np.float32(k) * rs
         r = np.sqrt(dx * dx + dy2)
         u = dx * ct + dyst
