@@ -16,6 +16,7 @@ R1 is the receiver with the larger sensor-frame x (it hears forward echoes first
 from __future__ import annotations
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -23,7 +24,7 @@ import numpy as np
 
 from .dataset import Dataset
 from .errors import MappingInputError
-from .matched import Template, analytic_xcorr, make_template, noise_power, split_peak
+from .matched import Template, analytic_xcorr, make_template, noise_power
 from .params import MappingParams
 
 __all__ = ["EchoTable", "extract_echoes", "envelopes", "find_peaks_refined", "ECHO_COLUMNS"]
@@ -111,8 +112,13 @@ def _wrap(a: float) -> float:
 
 def bandpass(a: np.ndarray, sample_rate: float, params: MappingParams) -> np.ndarray:
     """Zero-phase Butterworth band-pass (``sosfiltfilt``) of A-scans (last axis time),
-    float64; records too short for the filter's padding pass through unchanged."""
-    from scipy.signal import butter, sosfiltfilt
+    float64; records too short for the filter's padding pass through unchanged.
+
+    Computed by :func:`ogm._echo_kernel.sosfiltfilt_rows` (SciPy's ``sosfiltfilt`` with
+    its default odd padding, the same recursion), rows in parallel."""
+    from scipy.signal import butter, sosfilt_zi
+
+    from ._echo_kernel import sosfiltfilt_rows
 
     nyq = 0.5 * sample_rate
     if params.band_high >= nyq:
@@ -127,8 +133,17 @@ def bandpass(a: np.ndarray, sample_rate: float, params: MappingParams) -> np.nda
         fs=sample_rate,
         output="sos",
     )
-    x = np.asarray(a, dtype=np.float64)
-    return sosfiltfilt(sos, x, axis=-1) if x.shape[-1] > 3 * (2 * len(sos) + 1) else x
+    x = np.asarray(a)
+    if x.dtype not in (np.float32, np.float64):
+        x = x.astype(np.float64)
+    if not x.shape[-1] > 3 * (2 * len(sos) + 1):
+        return np.asarray(x, dtype=np.float64)
+    # sosfiltfilt's default padding: 3 * ntaps, less the trailing zero coefficients
+    ntaps = 2 * len(sos) + 1 - min(int((sos[:, 2] == 0).sum()), int((sos[:, 5] == 0).sum()))
+    rows = np.ascontiguousarray(x.reshape(-1, x.shape[-1]))
+    out = np.empty(rows.shape, dtype=np.float64)
+    sosfiltfilt_rows(sos, sosfilt_zi(sos), rows, 3 * ntaps, out)
+    return out.reshape(x.shape)
 
 
 def envelopes(
@@ -218,23 +233,21 @@ def _split(
     the noise power of ``c`` (:func:`ogm.matched.noise_power`)."""
     if not t.size:
         return t, amp
+    from ._echo_kernel import split_peaks
+    from .matched import K_NOISE, K_REL, SCREEN
+
     t_first = tpl.arrival(0.0, t0, fs)  # time of index 0 of c
-    ts: list[float] = []
-    amps: list[float] = []
-    idx = (np.asarray(t) - t_first) * fs
-    for i, (tk, ak) in enumerate(zip(t, amp, strict=True)):
-        bounds = (
-            float(idx[i - 1]) if i > 0 else -math.inf,
-            float(idx[i + 1]) if i + 1 < idx.size else math.inf,
-        )
-        pair = split_peak(c, tpl, float(idx[i]), height=thr, sigma2=sigma2, bounds=bounds)
-        if pair is None:
-            ts.append(float(tk))
-            amps.append(float(ak))
-        else:  # the first arrival is the specular echo; the later one, multipath
-            ts.append(float(tpl.arrival(pair[0][0], t0, fs)))
-            amps.append(pair[0][1])
-    return np.asarray(ts), np.asarray(amps)  # aligned with the input peaks
+    idx = np.ascontiguousarray((np.asarray(t) - t_first) * fs, dtype=np.float64)
+    lo_sep, hi_sep, step = tpl.grid
+    split, res = split_peaks(
+        c, tpl.rho, tpl.width, lo_sep, hi_sep, step, idx, thr, sigma2, K_NOISE, K_REL, SCREEN
+    )
+    ts = np.array(t, dtype=np.float64)
+    amps = np.array(amp, dtype=np.float64)
+    if split.any():  # the first arrival is the specular echo; the later one, multipath
+        ts[split] = tpl.arrival(res[split, 0], t0, fs)
+        amps[split] = res[split, 1]
+    return ts, amps  # aligned with the input peaks
 
 
 def _agree(
@@ -259,6 +272,48 @@ def _agree(
     ka = keep(sa, oa, both)
     kb = keep(sb, ob, np.concatenate([ka[0], oa[0]]))
     return ka, kb
+
+
+def _process_chunk(
+    chunk: np.ndarray, excitation: np.ndarray, fs: float, p: MappingParams,
+    tpl: Template | None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:  # fmt: skip
+    """Envelopes and noise of a block of A-scans (last axis time), and with a template
+    the matched-filter output and its noise power: one band-pass and one forward FFT
+    shared by the excitation correlation and the matched filter (the same numbers as
+    :func:`envelopes`, :func:`ogm.matched.analytic_xcorr` and
+    :func:`ogm.matched.noise_power`), the envelope, the copy of the shifted lags and
+    the medians in compiled row loops."""
+    from scipy import fft as sfft
+
+    from ._echo_kernel import shifted_lags
+    from .matched import _analytic_ifft
+
+    lead, n_t = chunk.shape[:-1], chunk.shape[-1]
+    xbp = bandpass(chunk, fs, p).reshape(-1, n_t)
+    ex = np.asarray(excitation, dtype=np.float64)
+    wt = None if tpl is None else np.asarray(tpl.wave, dtype=np.float64)
+    shift = 0 if tpl is None else tpl.shift(fs)
+    longest = ex.size if wt is None else max(ex.size, wt.size)
+    # as analytic_xcorr (the Hilbert part depends on the padded length)
+    n = sfft.next_fast_len(n_t + longest + abs(shift), real=False)
+    spec_x = sfft.rfft(xbp, n, axis=-1, workers=-1)
+    z = _analytic_ifft(spec_x, sfft.rfft(ex, n), n)
+    env, noise = _envelope_noise(z[:, :n_t])
+    if wt is None:
+        return env.reshape(*lead, n_t), noise.reshape(lead), None, None
+    assert tpl is not None
+    zm = _analytic_ifft(spec_x, sfft.rfft(wt, n), n)
+    mf = np.empty((zm.shape[0], n_t), dtype=np.complex128)
+    shifted_lags(zm, n, shift, n_t, mf)
+    del zm
+    mf_noise = noise_power(mf, tpl)
+    return (
+        env.reshape(*lead, n_t),
+        noise.reshape(lead),
+        mf.reshape(*lead, n_t),
+        mf_noise.reshape(lead),
+    )
 
 
 def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTable:
@@ -314,63 +369,76 @@ def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTabl
     thr = p.threshold
     nmax = p.echoes_per_direction
     cols: dict[str, list[Any]] = {k: [] for k in ECHO_COLUMNS}
-    for ip0, chunk in ds.ascan.iter_chunks(16):
-        # one band-pass and one forward FFT for the excitation correlation and, with a
-        # template, the matched filter of the two-echo fit
-        xbp = bandpass(chunk, fs, p)
-        if tpl is None:
-            (z_chunk,) = analytic_xcorr(xbp, [ds.excitation])
-        else:
-            z_chunk, mf_chunk = analytic_xcorr(xbp, [ds.excitation, tpl.wave], [0, tpl.shift(fs)])
-            mf_noise = noise_power(mf_chunk, tpl)
-        env_chunk, noise_chunk = _envelope_noise(z_chunk)
-        for j in range(chunk.shape[0]):
-            ip = ip0 + j
-            env_all, noise_all = env_chunk[j], noise_chunk[j]
-            px, py, head = ds.pose[ip]
-            for ia, arr in enumerate(ds.arrangement):
-                ang = head + arr
-                ca, sa = math.cos(ang), math.sin(ang)
-                g = ds.generator_offset
-                gx, gy = px + ca * g[0] - sa * g[1], py + sa * g[0] + ca * g[1]
-                levels = []
-                for ir in (i1, i2):
-                    if ref is not None:
-                        levels.append(ref)
-                        continue
-                    lo = max(0, int((t_direct[ir] - burst - t0) * fs))
-                    hi = int((t_direct[ir] + burst - t0) * fs) + 1
-                    lev = float(env_all[ia, ir, lo:hi].max()) if hi > lo else 0.0
-                    if not lev > 0:
-                        raise MappingInputError(
-                            f"{ds.path}: pose {ip} arrangement {ia}: no direct signal to "
-                            "normalise to; give reference_value"
+    chunks = ds.ascan.iter_chunks(16)
+
+    def next_chunk() -> tuple[int, tuple[Any, ...]] | None:
+        """Read and process the next block of poses (run in the worker thread)."""
+        item = next(chunks, None)
+        if item is None:
+            return None
+        return item[0], _process_chunk(item[1], ds.excitation, fs, p, tpl)
+
+    # a worker thread reads and processes block k + 1 (FFTs and compiled loops, which
+    # release the GIL) while this thread picks, splits and pairs the peaks of block k;
+    # every block is processed alone and the same way: the result does not depend on it
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        pending = pool.submit(next_chunk)
+        while (done := pending.result()) is not None:
+            pending = pool.submit(next_chunk)
+            ip0, (env_chunk, noise_chunk, mf_chunk, mf_noise) = done
+            for j in range(env_chunk.shape[0]):
+                ip = ip0 + j
+                env_all, noise_all = env_chunk[j], noise_chunk[j]
+                px, py, head = ds.pose[ip]
+                for ia, arr in enumerate(ds.arrangement):
+                    ang = head + arr
+                    ca, sa = math.cos(ang), math.sin(ang)
+                    g = ds.generator_offset
+                    gx, gy = px + ca * g[0] - sa * g[1], py + sa * g[0] + ca * g[1]
+                    levels = []
+                    for ir in (i1, i2):
+                        if ref is not None:
+                            levels.append(ref)
+                            continue
+                        lo = max(0, int((t_direct[ir] - burst - t0) * fs))
+                        hi = int((t_direct[ir] + burst - t0) * fs) + 1
+                        lev = float(env_all[ia, ir, lo:hi].max()) if hi > lo else 0.0
+                        if not lev > 0:
+                            raise MappingInputError(
+                                f"{ds.path}: pose {ip} arrangement {ia}: no direct signal to "
+                                "normalise to; give reference_value"
+                            )
+                        levels.append(lev)
+                    (ta, aa), (tb, ab) = (
+                        find_peaks_refined(
+                            env_all[ia, ir] / lev,
+                            t0,
+                            fs,
+                            height=thr,
+                            distance=distance,
+                            start=start,
                         )
-                    levels.append(lev)
-                (ta, aa), (tb, ab) = (
-                    find_peaks_refined(
-                        env_all[ia, ir] / lev, t0, fs, height=thr, distance=distance, start=start
+                        for ir, lev in zip((i1, i2), levels, strict=True)
                     )
-                    for ir, lev in zip((i1, i2), levels, strict=True)
-                )
-                if tpl is not None:
-                    n1, n2 = (float(mf_noise[j, ia, i]) for i in (i1, i2))
-                    split1 = _split(mf_chunk[j, ia, i1], tpl, n1, ta, aa, t0, fs, thr)
-                    split2 = _split(mf_chunk[j, ia, i2], tpl, n2, tb, ab, t0, fs, thr)
-                    (ta, aa), (tb, ab) = _agree(split1, (ta, aa), split2, (tb, ab), dmax)
-                found = _pair(ta, aa, tb, ab, c, (x1, y1), (x2, y2), dmax, 0.5 / fs)
-                for direction in (1, -1):
-                    sel = sorted((e for e in found if e[0] == direction), key=lambda e: e[1])
-                    for _, z, t1, t2, amp, first in sel[:nmax]:
-                        noise = float(noise_all[ia, (i1, i2)[first]]) / levels[first]
-                        snr = 20.0 * math.log10(amp / noise) if noise > 0 else math.inf
-                        theta = _wrap(ang + (0.0 if direction > 0 else math.pi))
-                        for k, v in (
-                            ("pose", ip), ("arrangement", ia), ("direction", direction),
-                            ("range", z), ("amplitude", amp), ("t1", t1), ("t2", t2),
-                            ("snr_db", snr), ("x", gx), ("y", gy), ("theta", theta),
-                        ):  # fmt: skip
-                            cols[k].append(v)
+                    if tpl is not None:
+                        assert mf_chunk is not None and mf_noise is not None
+                        n1, n2 = (float(mf_noise[j, ia, i]) for i in (i1, i2))
+                        split1 = _split(mf_chunk[j, ia, i1], tpl, n1, ta, aa, t0, fs, thr)
+                        split2 = _split(mf_chunk[j, ia, i2], tpl, n2, tb, ab, t0, fs, thr)
+                        (ta, aa), (tb, ab) = _agree(split1, (ta, aa), split2, (tb, ab), dmax)
+                    found = _pair(ta, aa, tb, ab, c, (x1, y1), (x2, y2), dmax, 0.5 / fs)
+                    for direction in (1, -1):
+                        sel = sorted((e for e in found if e[0] == direction), key=lambda e: e[1])
+                        for _, z, t1, t2, amp, first in sel[:nmax]:
+                            noise = float(noise_all[ia, (i1, i2)[first]]) / levels[first]
+                            snr = 20.0 * math.log10(amp / noise) if noise > 0 else math.inf
+                            theta = _wrap(ang + (0.0 if direction > 0 else math.pi))
+                            for k, v in (
+                                    ("pose", ip), ("arrangement", ia), ("direction", direction),
+                                    ("range", z), ("amplitude", amp), ("t1", t1), ("t2", t2),
+                                    ("snr_db", snr), ("x", gx), ("y", gy), ("theta", theta),
+                                ):  # fmt: skip
+                                cols[k].append(v)
     return EchoTable.from_columns(cols)
 
 

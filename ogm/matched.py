@@ -72,16 +72,9 @@ def analytic_xcorr(
     n_t = x.shape[-1]
     n = sfft.next_fast_len(n_t + max(w.size for w in ws) + max(abs(v) for v in sh), real=False)
     spec_x = sfft.rfft(x, n, axis=-1, workers=-1)
-    half = (n + 1) // 2  # bins 1 .. half - 1 have a negative twin (odd n: no Nyquist)
     out = []
     for w, shift in zip(ws, sh, strict=True):
-        spec = spec_x * np.conj(sfft.rfft(w, n))
-        full = np.zeros((*spec.shape[:-1], n), dtype=np.complex128)
-        full[..., 0] = spec[..., 0]
-        full[..., 1:half] = 2.0 * spec[..., 1:half]
-        if n % 2 == 0:
-            full[..., n // 2] = spec[..., n // 2]
-        z = sfft.ifft(full, axis=-1, workers=-1)
+        z = _analytic_ifft(spec_x, sfft.rfft(w, n), n)
         c = np.empty((*z.shape[:-1], n_t), dtype=np.complex128)
         if shift > 0:  # lags -shift .. n_t - 1 - shift; negative ones wrap to the end
             m = min(shift, n_t)
@@ -91,6 +84,23 @@ def analytic_xcorr(
             c[...] = z[..., -shift : n_t - shift]
         out.append(c)
     return out
+
+
+def _analytic_ifft(spec_x: np.ndarray, spec_w: np.ndarray, n: int) -> np.ndarray:
+    """``ifft`` (length n, last axis) of the analytic spectrum of the correlation with
+    spectrum ``spec_x * conj(spec_w)``: bin 0 (and n/2 for even n) once, bins 1 ..
+    (n+1)//2 - 1 doubled, negative frequencies zero (:func:`ogm._echo_kernel.
+    analytic_spectrum`, one pass without temporaries)."""
+    from scipy import fft as sfft
+
+    from ._echo_kernel import analytic_spectrum
+
+    lead = spec_x.shape[:-1]
+    sx = np.ascontiguousarray(spec_x.reshape(-1, spec_x.shape[-1]))
+    full = np.empty((sx.shape[0], n), dtype=np.complex128)
+    analytic_spectrum(sx, np.ascontiguousarray(spec_w, dtype=np.complex128), n, full)
+    z = sfft.ifft(full, axis=-1, workers=-1, overwrite_x=True)
+    return np.asarray(z).reshape(*lead, n)
 
 
 @dataclass(frozen=True)
