@@ -1,19 +1,20 @@
 """Compiled (numba) parts of echo extraction (:mod:`ogm.echoes`, :mod:`ogm.matched`).
 
-Each kernel reproduces a NumPy / SciPy step of the original code with the same floating
-point operations in the same order, so that the echo tables do not change:
+Each kernel computes what a NumPy / SciPy step of the original code computed, mostly with
+the same floating point operations in the same order, so that the echo tables change by
+rounding at most (docs/performance.md gives the measured differences):
 
 - :func:`sosfiltfilt_rows`: ``scipy.signal.sosfiltfilt`` (odd padding, ``sosfilt_zi``
   initial states, the recursion of SciPy's ``_sosfilt``), one row per A-scan.
 - :func:`analytic_spectrum`: the one-sided spectrum of an analytic cross-correlation
   (``spec_x * conj(W)``, doubled on positive frequencies), without the temporaries.
-- :func:`shifted_lags`: the lag window of a correlation, copied out of the raw inverse
-  FFT.
 - :func:`split_peaks`: :func:`ogm.matched.split_peak` on every detected peak of one
-  receiver at once (the candidate search, the refinement, the three-echo check).
+  receiver at once (the pre-screen, the candidate search, the refinement, the amplitudes;
+  the three-echo check by the Schur complement of the pair's Gram matrix, one division
+  per candidate instead of a 3x3 solve, the same gain up to rounding).
 
-Rows run in parallel (``prange``), each row on its own, so results do not depend on the
-thread count.
+Rows of the band-pass run in parallel (``prange``), each row on its own: results do not
+depend on the thread count.
 """
 
 from __future__ import annotations
@@ -23,10 +24,14 @@ from numba import njit, prange
 
 __all__ = [
     "analytic_spectrum",
-    "shifted_lags",
     "sosfiltfilt_rows",
     "split_peaks",
 ]
+
+
+#: Rows filtered together by sosfiltfilt_rows: the recursion is sequential in time, so
+#: it interleaves independent rows (one SIMD lane each) to hide its latency.
+_LANES = 4
 
 
 @njit(cache=True, parallel=True, nogil=True)
@@ -34,40 +39,55 @@ def sosfiltfilt_rows(
     sos: np.ndarray, zi: np.ndarray, x: np.ndarray, padlen: int, out: np.ndarray
 ) -> None:  # pragma: no cover - compiled
     """``out[i] = sosfiltfilt(sos, x[i])`` (odd padding of ``padlen``; ``zi`` =
-    ``sosfilt_zi(sos)``), float64."""
+    ``sosfilt_zi(sos)``), float64; rows in groups of ``_LANES``, each row with the
+    operations of SciPy's ``_sosfilt`` in its order."""
     n_rows, n_t = x.shape
     n_sec = sos.shape[0]
     n_ext = n_t + 2 * padlen
-    for i in prange(n_rows):
-        ext = np.empty(n_ext)
-        x0 = np.float64(x[i, 0])
-        xl = np.float64(x[i, n_t - 1])
-        for k in range(padlen):  # 2 x[0] - x[padlen - k]
-            ext[k] = 2.0 * x0 - np.float64(x[i, padlen - k])
-        for k in range(n_t):
-            ext[padlen + k] = x[i, k]
-        for k in range(padlen):  # 2 x[-1] - x[-2 - k]
-            ext[padlen + n_t + k] = 2.0 * xl - np.float64(x[i, n_t - 2 - k])
-        z = np.empty((n_sec, 2))
+    lanes = _LANES
+    for blk in prange((n_rows + lanes - 1) // lanes):
+        r0 = blk * lanes
+        nr = min(lanes, n_rows - r0)
+        ext = np.zeros((n_ext, lanes))
+        for r in range(nr):
+            x0 = np.float64(x[r0 + r, 0])
+            xl = np.float64(x[r0 + r, n_t - 1])
+            for k in range(padlen):  # 2 x[0] - x[padlen - k]
+                ext[k, r] = 2.0 * x0 - np.float64(x[r0 + r, padlen - k])
+            for k in range(n_t):
+                ext[padlen + k, r] = x[r0 + r, k]
+            for k in range(padlen):  # 2 x[-1] - x[-2 - k]
+                ext[padlen + n_t + k, r] = 2.0 * xl - np.float64(x[r0 + r, n_t - 2 - k])
+        z0 = np.empty((n_sec, lanes))
+        z1 = np.empty((n_sec, lanes))
+        xc = np.empty(lanes)
         for direction in range(2):
-            first = ext[0] if direction == 0 else ext[n_ext - 1]
+            edge = 0 if direction == 0 else n_ext - 1
             for s in range(n_sec):
-                z[s, 0] = zi[s, 0] * first
-                z[s, 1] = zi[s, 1] * first
+                for r in range(lanes):
+                    z0[s, r] = zi[s, 0] * ext[edge, r]
+                    z1[s, r] = zi[s, 1] * ext[edge, r]
             for m in range(n_ext):
                 n = m if direction == 0 else n_ext - 1 - m
-                x_cur = ext[n]
+                for r in range(lanes):
+                    xc[r] = ext[n, r]
                 for s in range(n_sec):
-                    x_new = sos[s, 0] * x_cur + z[s, 0]
-                    z[s, 0] = sos[s, 1] * x_cur - sos[s, 4] * x_new + z[s, 1]
-                    z[s, 1] = sos[s, 2] * x_cur - sos[s, 5] * x_new
-                    x_cur = x_new
-                ext[n] = x_cur
-        for k in range(n_t):
-            out[i, k] = ext[padlen + k]
+                    b0, b1, b2 = sos[s, 0], sos[s, 1], sos[s, 2]
+                    a1, a2 = sos[s, 4], sos[s, 5]
+                    for r in range(lanes):
+                        x_cur = xc[r]
+                        x_new = b0 * x_cur + z0[s, r]
+                        z0[s, r] = b1 * x_cur - a1 * x_new + z1[s, r]
+                        z1[s, r] = b2 * x_cur - a2 * x_new
+                        xc[r] = x_new
+                for r in range(lanes):
+                    ext[n, r] = xc[r]
+        for r in range(nr):
+            for k in range(n_t):
+                out[r0 + r, k] = ext[padlen + k, r]
 
 
-@njit(cache=True, parallel=True, nogil=True)
+@njit(cache=True, nogil=True)
 def analytic_spectrum(
     spec_x: np.ndarray, spec_w: np.ndarray, n: int, out: np.ndarray
 ) -> None:  # pragma: no cover - compiled
@@ -76,7 +96,7 @@ def analytic_spectrum(
     once, bins 1 .. (n+1)//2 - 1 doubled, negative frequencies 0."""
     half = (n + 1) // 2
     n_rows = spec_x.shape[0]
-    for i in prange(n_rows):
+    for i in range(n_rows):  # memory-bound: one thread is as fast
         out[i, 0] = spec_x[i, 0] * np.conj(spec_w[0])
         for k in range(1, half):
             p = spec_x[i, k] * np.conj(spec_w[k])
@@ -85,18 +105,6 @@ def analytic_spectrum(
             out[i, n // 2] = spec_x[i, n // 2] * np.conj(spec_w[n // 2])
         for k in range(n // 2 + 1 if n % 2 == 0 else half, n):
             out[i, k] = 0.0
-
-
-@njit(cache=True, parallel=True, nogil=True)
-def shifted_lags(z: np.ndarray, n: int, shift: int, n_t: int, c: np.ndarray) -> None:
-    """``c[i, j] = z[i, (j - shift) mod n]`` for j < n_t: the lags of
-    :func:`ogm.matched.analytic_xcorr` from the raw inverse FFT."""
-    for i in prange(z.shape[0]):
-        for j in range(n_t):
-            k = j - shift
-            if k < 0:
-                k += n
-            c[i, j] = z[i, k]
 
 
 # ---------------------------------------------------------------- the two-echo fit

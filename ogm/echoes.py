@@ -16,6 +16,8 @@ R1 is the receiver with the larger sensor-frame x (it hears forward echoes first
 from __future__ import annotations
 
 import math
+import threading
+from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, fields
 from typing import Any
@@ -44,6 +46,9 @@ ECHO_COLUMNS = (
     "theta",
 )
 _DTYPES = {"pose": np.int32, "arrangement": np.int32, "direction": np.int8}
+#: Blocks of poses read and processed ahead of the peak picking (worker threads; 2 was
+#: no faster on 2 cores: the FFTs and compiled loops of one block use both).
+PREFETCH = 1
 
 
 @dataclass(frozen=True)
@@ -277,16 +282,14 @@ def _agree(
 def _process_chunk(
     chunk: np.ndarray, excitation: np.ndarray, fs: float, p: MappingParams,
     tpl: Template | None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:  # fmt: skip
-    """Envelopes and noise of a block of A-scans (last axis time), and with a template
-    the matched-filter output and its noise power: one band-pass and one forward FFT
-    shared by the excitation correlation and the matched filter (the same numbers as
-    :func:`envelopes`, :func:`ogm.matched.analytic_xcorr` and
-    :func:`ogm.matched.noise_power`), the envelope, the copy of the shifted lags and
-    the medians in compiled row loops."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:  # fmt: skip
+    """Envelopes, the real part of the analytic excitation correlation (for the noise
+    estimate) and, with a template, the matched-filter output of a block of A-scans
+    (last axis time): one band-pass and one forward FFT shared by the excitation
+    correlation and the matched filter; the same numbers as :func:`envelopes` and
+    :func:`ogm.matched.analytic_xcorr` up to rounding."""
     from scipy import fft as sfft
 
-    from ._echo_kernel import shifted_lags
     from .matched import _analytic_ifft
 
     lead, n_t = chunk.shape[:-1], chunk.shape[-1]
@@ -299,21 +302,16 @@ def _process_chunk(
     n = sfft.next_fast_len(n_t + longest + abs(shift), real=False)
     spec_x = sfft.rfft(xbp, n, axis=-1, workers=-1)
     z = _analytic_ifft(spec_x, sfft.rfft(ex, n), n)
-    env, noise = _envelope_noise(z[:, :n_t])
+    env = np.abs(z[:, :n_t])
+    zr = z[:, :n_t].real
     if wt is None:
-        return env.reshape(*lead, n_t), noise.reshape(lead), None, None
-    assert tpl is not None
-    zm = _analytic_ifft(spec_x, sfft.rfft(wt, n), n)
-    mf = np.empty((zm.shape[0], n_t), dtype=np.complex128)
-    shifted_lags(zm, n, shift, n_t, mf)
-    del zm
-    mf_noise = noise_power(mf, tpl)
-    return (
-        env.reshape(*lead, n_t),
-        noise.reshape(lead),
-        mf.reshape(*lead, n_t),
-        mf_noise.reshape(lead),
-    )
+        return env.reshape(*lead, n_t), zr.reshape(*lead, n_t), None
+    # the template placed circularly at lag -shift, w'[(m - shift) mod n] = w[m], so that
+    # index j of the inverse FFT is lag j - shift (no copy of the lags afterwards)
+    wc = np.zeros(n)
+    wc[(np.arange(wt.size) - shift) % n] = wt
+    mf = _analytic_ifft(spec_x, sfft.rfft(wc, n), n)[:, :n_t]
+    return env.reshape(*lead, n_t), zr.reshape(*lead, n_t), mf.reshape(*lead, n_t)
 
 
 def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTable:
@@ -370,22 +368,28 @@ def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTabl
     nmax = p.echoes_per_direction
     cols: dict[str, list[Any]] = {k: [] for k in ECHO_COLUMNS}
     chunks = ds.ascan.iter_chunks(16)
+    lock = threading.Lock()
 
     def next_chunk() -> tuple[int, tuple[Any, ...]] | None:
-        """Read and process the next block of poses (run in the worker thread)."""
-        item = next(chunks, None)
+        """Read (one thread at a time) and process the next block of poses."""
+        with lock:
+            item = next(chunks, None)
         if item is None:
             return None
         return item[0], _process_chunk(item[1], ds.excitation, fs, p, tpl)
 
-    # a worker thread reads and processes block k + 1 (FFTs and compiled loops, which
-    # release the GIL) while this thread picks, splits and pairs the peaks of block k;
-    # every block is processed alone and the same way: the result does not depend on it
-    with ThreadPoolExecutor(max_workers=1) as pool:
-        pending = pool.submit(next_chunk)
-        while (done := pending.result()) is not None:
-            pending = pool.submit(next_chunk)
-            ip0, (env_chunk, noise_chunk, mf_chunk, mf_noise) = done
+    # PREFETCH worker threads read and process the next blocks (FFTs and compiled loops,
+    # which release the GIL) while this thread picks, splits and pairs the peaks of the
+    # current one, in order; every block is processed alone and the same way, so the
+    # result does not depend on the threads
+    with ThreadPoolExecutor(max_workers=PREFETCH) as pool:
+        pending = deque(pool.submit(next_chunk) for _ in range(PREFETCH))
+        while (done := pending.popleft().result()) is not None:
+            pending.append(pool.submit(next_chunk))
+            ip0, (env_chunk, zr_chunk, mf_chunk) = done
+            # the noise estimates here, beside the worker's FFTs (np.median releases the GIL)
+            noise_chunk = math.sqrt(2.0) * 1.4826 * np.median(np.abs(zr_chunk), axis=-1)
+            mf_noise = None if mf_chunk is None or tpl is None else noise_power(mf_chunk, tpl)
             for j in range(env_chunk.shape[0]):
                 ip = ip0 + j
                 env_all, noise_all = env_chunk[j], noise_chunk[j]
