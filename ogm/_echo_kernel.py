@@ -206,7 +206,8 @@ def _parabola(ym: float, y0: float, yp: float) -> float:
 
 @njit(cache=True, nogil=True)
 def _split_one(
-    c: np.ndarray, a2: np.ndarray, rho: np.ndarray, den2: np.ndarray, den3: np.ndarray,
+    c: np.ndarray, a2: np.ndarray, rho: np.ndarray, rho_r: np.ndarray, rho_i: np.ndarray,
+    den2: np.ndarray, den3: np.ndarray,
     e: float, width: int, lo_sep: int, hi_sep: int, step: int, index: float,
     height: float, sigma2: float, b_left: float, b_right: float, k_noise: float,
     k_rel: float, screen: float, out: np.ndarray,
@@ -242,14 +243,16 @@ def _split_one(
     lim = screen * need
     add_fast = 0.0
     for d in range(-w, w + hi_sep + 1):
-        if abs(d) < lo_sep:
+        ad = abs(d)
+        if ad < lo_sep:
             continue
-        g3 = _rho_at(rho, d)
-        tr, ti = _cmul(cpr, cpi, g3.real, g3.imag)
+        gr = rho_r[ad]
+        gi = rho_i[ad] if d >= 0 else -rho_i[ad]
+        tr, ti = _cmul(cpr, cpi, gr, gi)
         v = c[kp + d]
         rr = v.real - tr
         ri = v.imag - ti
-        a = (rr * rr + ri * ri) / den3[abs(d)]
+        a = (rr * rr + ri * ri) / den3[ad]
         if a > add_fast:
             add_fast = a
     if not add_fast > lim * (1.0 + 1e-9):
@@ -280,11 +283,25 @@ def _split_one(
     first = True
     inside = False
     for k1 in range(kp - w, kp + w // 2 + 1, step):
+        # _q2 written out (this loop is most of the fit's time): conj(c1) conj(g) c2
+        c1r = c[k1].real
+        c1i = -c[k1].imag
+        e_a1 = a2[k1]
+        in1 = k1 > b_lo
         for dd in range(lo_sep, hi_sep + 1, step):
             k2 = k1 + dd
-            if k1 > b_lo and k2 < b_hi:
-                q = _q2(c, a2, rho, den2, e, k1, k2)
+            if in1 and k2 < b_hi:
                 inside = True
+                den = den2[dd]
+                if den > 0:
+                    gr = rho_r[dd]
+                    gi = -rho_i[dd]
+                    pr = c1r * gr - c1i * gi
+                    pi = c1r * gi + c1i * gr
+                    re = pr * c[k2].real - pi * c[k2].imag
+                    q = (e * (e_a1 + a2[k2]) - 2.0 * re) / den
+                else:
+                    q = -np.inf
             else:
                 q = -np.inf
             if first or q > best:  # np.argmax: the first maximum
@@ -356,16 +373,21 @@ def split_peaks(
     n_lag = max(rho.size, width + hi_sep + step + 2)
     den2 = np.empty(n_lag)
     den3 = np.empty(n_lag)
+    rho_r = np.zeros(n_lag)  # rho, 0 beyond the template
+    rho_i = np.zeros(n_lag)
+    rho_r[: rho.size] = rho.real
+    rho_i[: rho.size] = rho.imag
     for d in range(n_lag):
         ag = abs(rho[d]) if d < rho.size else 0.0
         den2[d] = e * e - ag * ag
         den3[d] = max(e - ag * ag / e, 1e-300)
-    a2 = np.zeros(c.size)
+    a2 = np.empty(c.size)  # |c|^2, filled where each fit reads it
     for i in range(m):
         left = idx[i - 1] if i > 0 else -np.inf
         right = idx[i + 1] if i + 1 < m else np.inf
         split[i] = _split_one(
-            c, a2, rho, den2, den3, e, width, lo_sep, hi_sep, step, idx[i], height, sigma2,
+            c, a2, rho, rho_r, rho_i, den2, den3, e, width, lo_sep, hi_sep, step, idx[i],
+            height, sigma2,
             left, right, k_noise, k_rel, screen, res[i],
         )  # fmt: skip
     return split, res
