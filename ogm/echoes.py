@@ -172,7 +172,8 @@ def envelopes(
 
 def _envelope_noise(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Envelope ``|z|`` and robust noise RMS of an analytic correlation (see envelopes)."""
-    return np.abs(z), math.sqrt(2.0) * 1.4826 * np.median(np.abs(z.real), axis=-1)
+    med = np.median(np.abs(z.real), axis=-1, overwrite_input=True)  # a copy already
+    return np.abs(z), math.sqrt(2.0) * 1.4826 * med
 
 
 def find_peaks_refined(
@@ -376,7 +377,9 @@ def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTabl
             item = next(chunks, None)
         if item is None:
             return None
-        return item[0], _process_chunk(item[1], ds.excitation, fs, p, tpl)
+        env, zr, mf = _process_chunk(item[1], ds.excitation, fs, p, tpl)
+        # with one reference level, every envelope normalised here (the same quotients)
+        return item[0], (env, zr, mf, None if ref is None else env / ref)
 
     # PREFETCH worker threads read and process the next blocks (FFTs and compiled loops,
     # which release the GIL) while this thread picks, splits and pairs the peaks of the
@@ -386,9 +389,10 @@ def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTabl
         pending = deque(pool.submit(next_chunk) for _ in range(PREFETCH))
         while (done := pending.popleft().result()) is not None:
             pending.append(pool.submit(next_chunk))
-            ip0, (env_chunk, zr_chunk, mf_chunk) = done
+            ip0, (env_chunk, zr_chunk, mf_chunk, envn_chunk) = done
             # the noise estimates here, beside the worker's FFTs (np.median releases the GIL)
-            noise_chunk = math.sqrt(2.0) * 1.4826 * np.median(np.abs(zr_chunk), axis=-1)
+            med = np.median(np.abs(zr_chunk), axis=-1, overwrite_input=True)
+            noise_chunk = math.sqrt(2.0) * 1.4826 * med
             mf_noise = None if mf_chunk is None or tpl is None else noise_power(mf_chunk, tpl)
             for j in range(env_chunk.shape[0]):
                 ip = ip0 + j
@@ -415,7 +419,7 @@ def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTabl
                         levels.append(lev)
                     (ta, aa), (tb, ab) = (
                         find_peaks_refined(
-                            env_all[ia, ir] / lev,
+                            env_all[ia, ir] / lev if envn_chunk is None else envn_chunk[j, ia, ir],
                             t0,
                             fs,
                             height=thr,

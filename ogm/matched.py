@@ -230,7 +230,8 @@ def noise_power(c: np.ndarray, tpl: Template) -> np.ndarray:
     """Noise power ``sigma^2`` in the units of ``Q`` (white noise: ``E|c|^2 = 2 sigma^2
     rho(0)``), from the median of ``|c|^2`` over the record (last axis; echoes are sparse;
     for a complex Gaussian, ``median |c|^2 = ln 2 E|c|^2``). Shape ``c.shape[:-1]``."""
-    return np.asarray(np.median(np.abs(c) ** 2, axis=-1) / (2.0 * math.log(2.0) * tpl.energy))
+    med = np.median(np.abs(c) ** 2, axis=-1, overwrite_input=True)  # on a temporary
+    return np.asarray(med / (2.0 * math.log(2.0) * tpl.energy))
 
 
 def split_peak(
