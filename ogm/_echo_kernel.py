@@ -13,14 +13,15 @@ rounding at most (docs/performance.md gives the measured differences):
   the three-echo check by the Schur complement of the pair's Gram matrix, one division
   per candidate instead of a 3x3 solve, the same gain up to rounding).
 
-Rows of the band-pass run in parallel (``prange``), each row on its own: results do not
-depend on the thread count.
+The kernels are serial (no threading layer: no start-up cost, and nothing that could
+depend on a thread count); they release the GIL, so :func:`ogm.extract_echoes` runs them
+in its worker thread beside the main thread's work.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 __all__ = [
     "analytic_spectrum",
@@ -34,7 +35,7 @@ __all__ = [
 _LANES = 4
 
 
-@njit(cache=True, parallel=True, nogil=True)
+@njit(cache=True, nogil=True)
 def sosfiltfilt_rows(
     sos: np.ndarray, zi: np.ndarray, x: np.ndarray, padlen: int, out: np.ndarray
 ) -> None:  # pragma: no cover - compiled
@@ -45,7 +46,7 @@ def sosfiltfilt_rows(
     n_sec = sos.shape[0]
     n_ext = n_t + 2 * padlen
     lanes = _LANES
-    for blk in prange((n_rows + lanes - 1) // lanes):
+    for blk in range((n_rows + lanes - 1) // lanes):
         r0 = blk * lanes
         nr = min(lanes, n_rows - r0)
         ext = np.zeros((n_ext, lanes))

@@ -120,7 +120,7 @@ def bandpass(a: np.ndarray, sample_rate: float, params: MappingParams) -> np.nda
     float64; records too short for the filter's padding pass through unchanged.
 
     Computed by :func:`ogm._echo_kernel.sosfiltfilt_rows` (SciPy's ``sosfiltfilt`` with
-    its default odd padding, the same recursion), rows in parallel."""
+    its default odd padding, the same recursion, 4 records interleaved)."""
     from scipy.signal import butter, sosfilt_zi
 
     from ._echo_kernel import sosfiltfilt_rows
