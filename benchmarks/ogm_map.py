@@ -4,8 +4,10 @@
   (``ogm.mapping.apply_cones_to_grid``, the numba kernel, all threads) on a fresh grid,
   with reflector shadowing (the default: occupied evidence, shadow limits and the update,
   each timed apart in ``phases_s``); echo extraction is timed apart (``echo_s``) and not
-  included. ``no_shadow_*``: the same with ``shadowing=False``; ``one_thread_*``: the
-  shadowed map on one thread.
+  included. ``whole_map_s``: echo extraction, cones and the shadowed update together, the
+  map as ``gwogm map`` computes it without its file output (issue 4: <= 2 s); both after
+  a warm-up call (numba start-up), medians of the repeats. ``no_shadow_*``: the same
+  with ``shadowing=False``; ``one_thread_*``: the shadowed map on one thread.
 - ``naive``: the paper's Algorithm 1 taken literally: for every measurement, the
   inverse sensor model (``ogm.sensor_model.inverse_sensor_model``, vectorised NumPy) on
   *every* cell of the grid, then ``l <- clamp(l + inc - l0)`` on the cells it changes.
@@ -21,6 +23,7 @@ from __future__ import annotations
 
 import math
 import statistics
+import time
 from typing import Any
 
 import numpy as np
@@ -78,10 +81,24 @@ def run(*, quick: bool = False) -> dict[str, Any]:
 
     ds = read_dataset(fea_dataset())
     p = MappingParams.from_dataset(ds).resolved(ds)
-    t_echo = timed(lambda: extract_echoes(ds, p))
+    reps = 3 if quick else REPEATS
+    # the whole map as `gwogm map` computes it (echo extraction, cones, the shadowed
+    # grid update; no file output): after one warm-up call, which pays numba's start-up
+    # (loading the compiled echo and cone kernels from the cache), median of the repeats
     echoes = extract_echoes(ds, p)
     grid = grid_for(ds, echoes, p)
-    cones = cones_of(ds, echoes, p)
+    apply_cones_to_grid(grid.zeros(p.l0), grid, cones_of(ds, echoes, p), p)
+    t_echoes: list[float] = []
+    t_whole: list[float] = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        echoes = extract_echoes(ds, p)
+        t1 = time.perf_counter()
+        cones = cones_of(ds, echoes, p)
+        apply_cones_to_grid(grid.zeros(p.l0), grid, cones, p)
+        t_whole.append(time.perf_counter() - t0)
+        t_echoes.append(t1 - t0)
+    t_echo = statistics.median(t_echoes)
     n_cells = grid.shape[0] * grid.shape[1]
 
     fresh = grid.zeros(p.l0)
@@ -90,7 +107,6 @@ def run(*, quick: bool = False) -> dict[str, Any]:
     a = grid.zeros(0.0)
     b = grid.zeros(1e-7)
 
-    reps = 3 if quick else REPEATS
     n_naive = 1 if quick else NAIVE_REPEATS
     grids = [fresh.copy() for _ in range(4 * reps + n_naive + 2)]  # a fresh grid per call
 
@@ -153,6 +169,7 @@ def run(*, quick: bool = False) -> dict[str, Any]:
         "naive_cones_timed": len(idx),
         "stream_s": statistics.median(t_stream),
         "echo_s": t_echo,
+        "whole_map_s": statistics.median(t_whole),
         "repeats": reps,
         "threads": threads,
         "one_thread_seconds": seconds_one,
@@ -166,7 +183,8 @@ def run(*, quick: bool = False) -> dict[str, Any]:
         f"  ogm: {updates:.3e} cell updates in {seconds * 1e3:.1f} ms "
         f"({row['cell_updates_per_s']:.2e}/s), naive x{row['naive_ratio']:.0f}, "
         f"stream ratio {row['stream_ratio']:.2f}; without shadowing {updates_off:.3e} in "
-        f"{seconds_off * 1e3:.1f} ms ({row['no_shadow_cell_updates_per_s']:.2e}/s)",
+        f"{seconds_off * 1e3:.1f} ms ({row['no_shadow_cell_updates_per_s']:.2e}/s); "
+        f"echo extraction {t_echo:.2f} s, whole map {row['whole_map_s']:.2f} s",
         flush=True,
     )
     return row

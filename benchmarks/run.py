@@ -80,6 +80,7 @@ TARGETS: list[tuple[str, str, str, float]] = [
     ("ogm", "naive_ratio", ">=", 100.0),
     ("ogm", "stream_ratio", "<=", 5.0),
     ("ogm", "cell_updates_per_s", ">=", 1e9),
+    ("ogm", "whole_map_s", "<=", 2.0),
     ("end_to_end", "wall_s", "<=", 20.0),
     ("end_to_end", "simulate_wall_s", "<=", 10.0),
     ("memory", "peak_rss_mb", "<=", 1024.0),
@@ -119,7 +120,18 @@ def table(results: dict[str, Any]) -> str:
                 f"{r.get('paths_matched', 0):8d} {mark}"
             )
     for key, fields in (
-        ("ogm", ["cell_updates", "seconds", "cell_updates_per_s", "naive_ratio", "stream_ratio"]),
+        (
+            "ogm",
+            [
+                "cell_updates",
+                "seconds",
+                "cell_updates_per_s",
+                "naive_ratio",
+                "stream_ratio",
+                "echo_s",
+                "whole_map_s",
+            ],
+        ),
         ("end_to_end", ["scenario", "wall_s", "cpu_s", "peak_rss_mb", "simulate_wall_s"]),
         ("memory", ["poses", "peak_rss_mb", "poses_small", "peak_rss_mb_small"]),
         ("dask", ["workers", "speedup", "one_worker_s", "two_workers_s"]),
