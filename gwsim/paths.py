@@ -20,7 +20,9 @@ Validity (DESIGN 5.3):
   off a weld counts as an order (reflection factor);
 - first-order diffraction at every vertex where the plate's interior angle exceeds pi
   (hole corners, re-entrant corners, cut tips): source -> vertex -> receiver with both
-  legs inside the plate.
+  legs inside the plate;
+- optionally (``s0_ratio``) the SH0 -> S0 -> SH0 mode-converted paths between two free
+  edges, found by Fermat's principle (:mod:`gwsim.conversion`), kind "conversion".
 
 Units: metres and radians, world frame of DESIGN 3 (angles counter-clockwise from +x).
 
@@ -47,11 +49,12 @@ import scenarios
 from scenarios import Reflectors, Scenario
 
 from ._paths_kernel import trace_kernel
+from .conversion import trace_conversions
 from .errors import SimulationInputError
 
 __all__ = ["PathGeometry", "RayPath", "trace_paths"]
 
-_KINDS = ("direct", "reflection", "diffraction")
+_KINDS = ("direct", "reflection", "diffraction", "conversion")
 
 
 @dataclass(frozen=True, eq=False)
@@ -166,11 +169,14 @@ class RayPath:
     Attributes
     ----------
     kind : str
-        "direct" (order 0), "reflection" or "diffraction".
+        "direct" (order 0), "reflection", "diffraction" or "conversion" (SH0 -> S0 at
+        the first reflector, S0 -> SH0 at the second, :mod:`gwsim.conversion`).
     order : int
-        Number of specular reflections, weld reflections included (0 for diffraction).
+        Number of specular reflections, weld reflections included (0 for diffraction, 2
+        for conversion).
     length : float
-        Total unfolded length, m.
+        Total unfolded length, m; for a converted path the SH0-equivalent length
+        ``c_T x travel time = l1 + l2 c_T/c_S0 + l3``.
     departure : float
         World angle (rad) of the first leg's direction at the source.
     arrival : float
@@ -181,7 +187,8 @@ class RayPath:
         the wedge (see ``diffraction``).
     incidence : tuple of float
         Angle of incidence from the reflector normal, rad in [0, pi/2], per reflection;
-        empty for direct and diffraction paths.
+        empty for direct and diffraction paths; for conversion (SH0 angle theta1 at the
+        first edge, S0 angle i2 at the second).
     weld_reflections : tuple of bool
         True where the reflection is off a weld (R factor), False for a free edge.
     crossings : tuple of (int, float)
@@ -197,6 +204,11 @@ class RayPath:
         direction vertex -> receiver, both counter-clockwise (through the plate), in
         (0, n pi). ``r_in`` = |source - vertex| (s'), ``r_out`` = |receiver - vertex| (s),
         m.
+    conversion : (p1, q2, l1, l2, l3, spreading) or None
+        Converted paths: signed sines of the SH0 ray at the first edge and of the S0 ray
+        at the second along the edge directions (p0 -> p1), the three leg lengths (SH0,
+        S0, SH0; m) and the 2D spreading length in SH0 units (m), see
+        :mod:`gwsim.conversion`.
     """
 
     kind: str
@@ -209,6 +221,7 @@ class RayPath:
     weld_reflections: tuple[bool, ...] = ()
     crossings: tuple[tuple[int, float], ...] = ()
     diffraction: tuple[float, float, float, float, float] | None = None
+    conversion: tuple[float, float, float, float, float, float] | None = None
 
 
 _FIELDS = tuple(f for f in RayPath.__dataclass_fields__)
@@ -234,6 +247,7 @@ def trace_paths(
     max_order: int,
     max_length: float,
     diffraction: bool = True,
+    s0_ratio: float | None = None,
 ) -> list[list[RayPath]]:
     """Every geometrically valid path from ``source`` to each receiver.
 
@@ -250,6 +264,10 @@ def trace_paths(
         Paths longer than this are dropped (e.g. ``c_g * duration``); ``inf`` for none.
     diffraction : bool
         Add first-order vertex diffraction paths.
+    s0_ratio : float or None
+        ``c_S0 / c_T`` (:func:`gwsim.reflection.s0_velocity` / c_T): add the SH0 -> S0 ->
+        SH0 converted paths between every ordered pair of boundary segments
+        (:mod:`gwsim.conversion`); None (default) for none.
 
     Returns
     -------
@@ -311,7 +329,57 @@ def trace_paths(
                     if nc
                     else (),
                     "diffraction": (pf[3], pf[4], pf[5], pf[6], pf[7]) if is_diff else None,
+                    "conversion": None,
                 }
             )
         )
+    if s0_ratio is not None:
+        _add_conversions(geom, src, rec, float(min(max_length, 1e300)), float(s0_ratio), out)
     return out
+
+
+def _add_conversions(
+    geom: PathGeometry,
+    src: NDArray[np.float64],
+    rec: NDArray[np.float64],
+    max_length: float,
+    s0_ratio: float,
+    out: list[list[RayPath]],
+) -> None:
+    """Append the converted paths to ``out`` and re-sort each list by length (stable, so
+    the other paths keep their order)."""
+    if not s0_ratio > 1.0:
+        raise SimulationInputError(f"s0_ratio = c_S0/c_T must be > 1, got {s0_ratio!r}")
+    p_int, p_flt, c_seg, c_ang = trace_conversions(
+        geom.segments, geom.is_weld, src, rec, max_length, s0_ratio
+    )
+    if len(p_int) == 0:
+        return
+    ids = geom.ids.tolist()
+    c_ids = [ids[k] for k in c_seg.tolist()]
+    c_ang_l = c_ang.tolist()
+    touched = set()
+    for pi, pf in zip(p_int.tolist(), p_flt.tolist(), strict=True):
+        r, ia, ib, c0, nc = pi
+        out[r].append(
+            _ray_path(
+                {
+                    "kind": "conversion",
+                    "order": 2,
+                    "length": pf[0],
+                    "departure": pf[1],
+                    "arrival": pf[2],
+                    "reflectors": (ids[ia], ids[ib]),
+                    "incidence": (pf[9], pf[10]),
+                    "weld_reflections": (False, False),
+                    "crossings": tuple(
+                        zip(c_ids[c0 : c0 + nc], c_ang_l[c0 : c0 + nc], strict=True)
+                    ),
+                    "diffraction": None,
+                    "conversion": (pf[3], pf[4], pf[5], pf[6], pf[7], pf[8]),
+                }
+            )
+        )
+        touched.add(r)
+    for r in sorted(touched):
+        out[r].sort(key=lambda p: p.length)

@@ -32,7 +32,9 @@ from .dataset import (
 )
 from .electronics import Electronics
 from .errors import SimulationInputError
+from .modes import mode_order
 from .paths import PathGeometry, RayPath, trace_paths
+from .reflection import s0_velocity
 from .synthesis import REFERENCE_DISTANCE, Synthesizer
 
 __all__ = ["PoseSimulator", "simulate_dataset", "software_version"]
@@ -85,6 +87,12 @@ class PoseSimulator:
         self.receivers = np.asarray(s.transducer.receivers, dtype=float)
         self.time = np.arange(self.synth.n_time) / self.synth.fs
         self.max_length = physical.material.shear_velocity * s.acquisition.duration
+        # SH0 -> S0 -> SH0 converted paths (gwsim.conversion), only SH0 converts to S0
+        self.s0_ratio: float | None = (
+            s0_velocity(1.0, physical.material.poisson_ratio)
+            if any(mode_order(m) == 0 for m in s.acquisition.modes)
+            else None
+        )
         # true sensor offsets and coherent noise: set per seed by realise()
         self.true_generator, self.true_receivers = self.generator, self.receivers
         self.coherent: NDArray[np.float64] | None = None
@@ -109,6 +117,7 @@ class PoseSimulator:
             rxs,
             max_order=self.scenario.acquisition.max_order,
             max_length=self.max_length,
+            s0_ratio=self.s0_ratio,
         )
         return angle, paths
 

@@ -16,7 +16,9 @@ mode (gwsim.modes); ``g_n = sqrt(k_n / k_ref) exp(i pi / 4)`` the frequency fact
 read as particle velocity (what an EMAT measures: ``i omega / k`` x displacement), with
 ``k_ref = 2 pi f0 / c_T``; R/T the edge and weld coefficients (gwsim.reflection,
 gwsim.weld), the UTD wedge coefficient for diffracted paths (gwsim.diffraction, with
-``1/sqrt(r_in r_out)`` per force pair), and the attenuation a in dB/m. The inverse FFT
+``1/sqrt(r_in r_out)`` per force pair), and the attenuation a in dB/m. SH0 -> S0 -> SH0
+converted paths (gwsim.conversion) carry their coefficients, spreading and travel time in
+their own pair terms (one converted ray per pair of line forces). The inverse FFT
 gives exact fractional delays and, for SH1 and above, the dispersion of k_n(f).
 
 Amplitudes are scaled so that the noise-free *reference echo* peaks at 1.0: the
@@ -36,11 +38,12 @@ from numpy.typing import NDArray
 from scenarios import Scenario, reflectors
 
 from ._synth_kernel import sum_pairs, sum_pairs_linear_k
+from .conversion import converted_pair_terms
 from .diffraction import wedge_diffraction
 from .excitation import burst_band, tone_burst
 from .modes import cutoff_frequency, group_velocity, mode_order, transduction_factor, wavenumber
 from .paths import RayPath
-from .reflection import free_edge_sh0, free_edge_shn
+from .reflection import free_edge_sh0, free_edge_shn, s0_velocity
 from .transducer import (
     PairTerms,
     direct_coupling,
@@ -308,15 +311,21 @@ class Synthesizer:
         # the receiver pattern is evaluated toward where the wave comes from
         arr = np.array([p.arrival for p in paths], dtype=np.float64) + np.pi - sensor_angle
         order = np.array([p.order for p in paths], dtype=np.int64)
-        pairs = self._pair_terms(paths, L, dep, arr, order)
+        pairs = self._pair_terms(paths, L, dep, arr, order, sensor_angle)
         edge_path: list[int] = []
         edge_theta: list[float] = []
         freq_dep: dict[int, NDArray[np.complex128]] = {}
         diffracted: dict[float, list[int]] = {}
+        conv_path: list[int] = []
         for i, p in enumerate(paths):
             c: NDArray[np.complex128] | None = None
+            if p.kind == "conversion" and mode.n > 0:
+                conv_path.append(i)  # SHn>0 do not convert to S0 (to Lamb modes: not modelled)
             for rid, theta, on_weld in zip(
-                p.reflectors, p.incidence, p.weld_reflections, strict=False
+                () if p.kind == "conversion" else p.reflectors,
+                p.incidence,
+                p.weld_reflections,
+                strict=False,
             ):
                 if on_weld:
                     w = self._weld(mode, rid, theta, True)
@@ -340,6 +349,8 @@ class Synthesizer:
         if edge_path:
             r = self._edge(mode, np.asarray(edge_theta))
             np.multiply.at(scalar, np.asarray(edge_path), r)
+        if conv_path:
+            scalar[np.asarray(conv_path)] = 0.0  # SH0 -> S0 -> SH0: C is in the pair terms
         for wedge_n, idx in diffracted.items():
             g = np.array([paths[i].diffraction for i in idx], dtype=np.float64)
             d = wedge_diffraction(
@@ -352,7 +363,12 @@ class Synthesizer:
         for j, i in enumerate(sorted(freq_dep)):
             row[i] = j
             rows[j] = freq_dep[i]
-        weight = np.exp(-self._att_np_per_m * L)  # spreading is in the pair amplitudes
+        # attenuation per metre of path (a converted path: its geometric length)
+        geo = np.array(
+            [sum(p.conversion[2:5]) if p.conversion is not None else p.length for p in paths],
+            dtype=np.float64,
+        )
+        weight = np.exp(-self._att_np_per_m * geo)  # spreading is in the pair amplitudes
         return _Factors(L, pairs, weight, scalar, row, rows)
 
     def _pair_terms(
@@ -362,6 +378,7 @@ class Synthesizer:
         dep: NDArray[np.float64],
         arr: NDArray[np.float64],
         order: NDArray[np.int64],
+        sensor_angle: float,
     ) -> PairTerms:
         """Near-field PPM pair terms of every path (gwsim.transducer.pair_terms).
 
@@ -373,6 +390,22 @@ class Synthesizer:
         w, p_, a_ = t.wavelength, t.periods, t.aperture
         out = pair_terms(L, dep, arr, order, wavelength=w, periods=p_, aperture=a_)
         fields_ = [np.array(a) for a in (out.amp, out.dist, out.sin_tx, out.sin_rx, out.fresnel)]
+        conv = [i for i, p in enumerate(paths) if p.conversion is not None]
+        if conv:
+            # one converted ray per pair of line forces, coefficients included
+            a_s0 = s0_velocity(1.0, self.scenario.material.poisson_ratio)
+            for i in conv:
+                terms = converted_pair_terms(
+                    paths[i].departure,
+                    paths[i].conversion,  # type: ignore[arg-type]
+                    sensor_angle,
+                    wavelength=w,
+                    periods=p_,
+                    aperture=a_,
+                    a=a_s0,
+                )
+                for f_, v in zip(fields_, terms, strict=True):
+                    f_[i] = v
         dif = [i for i, p in enumerate(paths) if p.kind == "diffraction" and p.diffraction]
         if dif:
             g = np.array([paths[i].diffraction for i in dif], dtype=np.float64)
@@ -493,9 +526,13 @@ class Synthesizer:
         total = np.zeros(len(self.freqs), dtype=np.complex128)
         rows: list[tuple[str, RayPath, float, float]] = []
         for mode in self.modes:
-            h_sum, h_f0 = self.transfer_sum(mode, paths, sensor_angle)
+            if mode.n > 0 and any(p.kind == "conversion" for p in paths):
+                paths_m: Sequence[RayPath] = [p for p in paths if p.kind != "conversion"]
+            else:
+                paths_m = paths
+            h_sum, h_f0 = self.transfer_sum(mode, paths_m, sensor_angle)
             total += h_sum
             amp = np.abs(h_f0) / self.reference_f0
-            for p, a in zip(paths, amp, strict=False):
+            for p, a in zip(paths_m, amp, strict=False):
                 rows.append((mode.name, p, p.length / mode.c_group, float(a)))
         return self._to_time(self.spectrum * total) / self.scale, rows

@@ -82,11 +82,14 @@ def test_velocity_error_scales_every_arrival_time(e: float) -> None:
     base, err = PoseSimulator(_line()), PoseSimulator(_line(velocity_error=e))
     for pose in range(3):
         r0, r1 = _rows(base, pose), _rows(err, pose)
-        # a faster wave may bring one more path into the record: compare the common ones
+        # a faster wave may bring one more path into the record, a slower one drop one
+        # (c x duration cuts the paths): compare the common ones
         keep = np.isin(r1["path_length"], r0["path_length"])
-        assert np.array_equal(r0["path_length"], r1["path_length"][keep])
-        assert np.allclose(r1["time"][keep] / r0["time"], 1.0 / (1.0 + e), rtol=1e-12, atol=0)
+        kept = np.isin(r0["path_length"], r1["path_length"])
+        assert np.array_equal(r0["path_length"][kept], r1["path_length"][keep])
+        assert np.allclose(r1["time"][keep] / r0["time"][kept], 1.0 / (1.0 + e), rtol=1e-12, atol=0)
         assert np.all(r1["time"][~keep] <= base.time[-1])
+        assert np.all(r0["path_length"][~kept] > err.max_length)
     assert err.file_attrs(0)["group_velocity"] == pytest.approx(C_T, rel=1e-12)
     assert err.synth.ranging_mode.c_group == pytest.approx(C_T * (1 + e), rel=1e-12)
 
