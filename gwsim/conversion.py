@@ -419,15 +419,24 @@ def stationary_path(
 
 # ---- near field: one converted ray per pair of line forces ------------------------------
 @njit(cache=True)
-def _pair_rays(sx, sy, rx, ry, ux, uy, xm, a0x, a0y, eax, eay, b0x, b0y, ebx, eby, n2):
-    """Stationary path of every (generator force m, receiver force n) pair.
-
-    Forces at ``S + xm[m] u`` and ``R + xm[n] u``; edge lines through (a0, ea) and (b0, eb)
-    (unit directions), each solve started from the central path's points a0, b0. Rows
-    ``m * len(xm) + n`` of ``[l1, l2, l3, p1, q2, dep_x, dep_y, arr_x, arr_y, |grad|]``.
-    """
+def _pair_terms_kernel(
+    sx, sy, rx, ry, ux, uy, xm, a0x, a0y, eax, eay, b0x, b0y, ebx, eby, a, aperture
+):
+    """Pair terms of one converted path: for every (generator force m, receiver force n)
+    the stationary path between ``S + xm[m] u`` and ``R + xm[n] u`` on the edge lines
+    through (a0, ea) and (b0, eb) (unit directions; each solve starts at the central
+    path's points a0, b0), and its PairTerms fields (see :func:`converted_pair_terms`).
+    Row ``m * len(xm) + n``; pairs without a converted ray are zero."""
     nf = xm.shape[0]
-    out = np.empty((nf * nf, 10))
+    n2 = 1.0 / a
+    npair = nf * nf
+    amp = np.zeros(npair)
+    dist = np.zeros(npair)
+    s_tx = np.zeros(npair)
+    s_rx = np.zeros(npair)
+    fres = np.zeros(npair)
+    w2 = aperture * aperture
+    norm = 1.0 / (nf * nf)
     for m in range(nf):
         smx = sx + xm[m] * ux
         smy = sy + xm[m] * uy
@@ -445,17 +454,42 @@ def _pair_rays(sx, sy, rx, ry, ux, uy, xm, a0x, a0y, eax, eay, b0x, b0y, ebx, eb
             l2 = np.hypot(qx - px, qy - py)
             l3 = np.hypot(rnx - qx, rny - qy)
             row = m * nf + k
-            out[row, 0] = l1
-            out[row, 1] = l2
-            out[row, 2] = l3
-            out[row, 3] = ((px - smx) * eax + (py - smy) * eay) / l1
-            out[row, 4] = ((qx - px) * ebx + (qy - py) * eby) / l2
-            out[row, 5] = (px - smx) / l1
-            out[row, 6] = (py - smy) / l1
-            out[row, 7] = (rnx - qx) / l3
-            out[row, 8] = (rny - qy) / l3
-            out[row, 9] = gn
-    return out
+            dx = (px - smx) / l1
+            dy = (py - smy) / l1
+            ax_ = (rnx - qx) / l3
+            ay_ = (rny - qy) / l3
+            s_tx[row] = dx * uy - dy * ux
+            s_rx[row] = ax_ * uy - ay_ * ux
+            p1 = dx * eax + dy * eay
+            q2 = ((qx - px) * ebx + (qy - py) * eby) / l2
+            if not (gn < 1e-9 and abs(a * p1) < 1.0 and l2 > MIN_S0_LEG):
+                continue
+            # coefficients (sh0_to_s0, s0_to_sh0) and spreading (spreading_length)
+            c_t1 = np.sqrt(1.0 - p1 * p1)
+            c_i1 = np.sqrt(1.0 - (a * p1) ** 2)
+            den1 = (1.0 - 2.0 * p1 * p1) ** 2 + 4.0 * p1 * p1 * c_i1 * c_t1 / a
+            r1 = 4.0 * p1 * c_t1 * (1.0 - 2.0 * p1 * p1) / (a * den1)
+            pb = q2 / a
+            c_t2 = np.sqrt(1.0 - pb * pb)
+            c_i2 = np.sqrt(1.0 - q2 * q2)
+            den2 = (1.0 - 2.0 * pb * pb) ** 2 + 4.0 * pb * pb * c_i2 * c_t2 / a
+            r2 = -4.0 * pb * c_i2 * (1.0 - 2.0 * pb * pb) / den2
+            ls = (
+                l1
+                + l2 * a * (c_t1 * c_t1) / (c_i1 * c_i1)
+                + l3 * (c_t1 * c_t1) * (c_i2 * c_i2) / ((c_i1 * c_i1) * (c_t2 * c_t2))
+            )
+            c_tx = dx * ux + dy * uy
+            c_rx = ax_ * ux + ay_ * uy
+            sign = 1.0 if (m + k) % 2 == 0 else -1.0
+            ct2 = c_tx * c_tx
+            cr2 = c_rx * c_rx
+            k1 = w2 * (ct2 + cr2) / 12.0
+            k2 = w2 * w2 * ((ct2 * ct2 + cr2 * cr2) / 180.0 + ct2 * cr2 / 36.0)
+            amp[row] = sign * c_tx * c_rx * r1 * r2 / np.sqrt(ls) * norm
+            dist[row] = l1 + l2 * n2 + l3 + k1 / (2.0 * ls)
+            fres[row] = k2 / (8.0 * ls * ls)
+    return amp, dist, s_tx, s_rx, fres
 
 
 def _unfold(
@@ -516,33 +550,10 @@ def converted_pair_terms(
     from .transducer import force_positions
 
     xm = force_positions(wavelength, periods)
-    sm = np.where(np.arange(xm.size) % 2 == 0, 1.0, -1.0)
     pt1, e_a, pt2, e_b, rec = _unfold(departure, conv, a)
     u = np.array([np.cos(sensor_angle), np.sin(sensor_angle)])
-    rows = _pair_rays(
+    out: tuple[NDArray[np.float64], ...] = _pair_terms_kernel(
         0.0, 0.0, rec[0], rec[1], u[0], u[1], xm, pt1[0], pt1[1], e_a[0], e_a[1],
-        pt2[0], pt2[1], e_b[0], e_b[1], 1.0 / a,
+        pt2[0], pt2[1], e_b[0], e_b[1], a, aperture,
     )  # fmt: skip
-    l1, l2, l3, p1, q2 = rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], rows[:, 4]
-    ok = (rows[:, 9] < 1e-9) & (np.abs(a * p1) < 1.0) & (l2 > MIN_S0_LEG)
-    p1s = np.where(ok, p1, 0.0)
-    coef = np.where(ok, conversion_coefficient(p1s, q2 * ok, a), 0.0)
-    ls = spreading_length(l1, l2, l3, p1s, q2 * ok, a)
-    c_tx = rows[:, 5] * u[0] + rows[:, 6] * u[1]
-    c_rx = rows[:, 7] * u[0] + rows[:, 8] * u[1]
-    s_tx = rows[:, 5] * u[1] - rows[:, 6] * u[0]
-    s_rx = rows[:, 7] * u[1] - rows[:, 8] * u[0]
-    sign = (sm[:, None] * sm[None, :]).reshape(-1)
-    w2 = aperture**2
-    ct2, cr2 = c_tx**2, c_rx**2
-    k1 = w2 * (ct2 + cr2) / 12.0
-    k2 = w2 * w2 * ((ct2 * ct2 + cr2 * cr2) / 180.0 + ct2 * cr2 / 36.0)
-    amp = sign * c_tx * c_rx * coef / np.sqrt(ls) / xm.size**2
-    dist = l1 + l2 / a + l3 + k1 / (2.0 * ls)
-    return (
-        np.where(ok, amp, 0.0),
-        np.where(ok, dist, 0.0),
-        s_tx,
-        s_rx,
-        np.where(ok, k2 / (8.0 * ls * ls), 0.0),
-    )
+    return out

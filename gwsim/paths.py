@@ -267,7 +267,8 @@ def trace_paths(
     s0_ratio : float or None
         ``c_S0 / c_T`` (:func:`gwsim.reflection.s0_velocity` / c_T): add the SH0 -> S0 ->
         SH0 converted paths between every ordered pair of boundary segments
-        (:mod:`gwsim.conversion`); None (default) for none.
+        (:mod:`gwsim.conversion`) if ``max_order >= 2`` (they meet two edges); None
+        (default) for none.
 
     Returns
     -------
@@ -333,7 +334,7 @@ def trace_paths(
                 }
             )
         )
-    if s0_ratio is not None:
+    if s0_ratio is not None and max_order >= 2:  # a converted path meets two edges
         _add_conversions(geom, src, rec, float(min(max_length, 1e300)), float(s0_ratio), out)
     return out
 

@@ -192,7 +192,7 @@ def test_no_converted_ray_beyond_critical() -> None:
     g = PathGeometry.from_polygon([(0, 0), (1, 0), (1, 0.9), (1, 1), (0, 1)])
     s = np.array([0.5, 0.5])
     r = np.array([0.52, 0.47])
-    out = trace_paths(g, s, r[None, :], max_order=1, max_length=10.0, s0_ratio=A)[0]
+    out = trace_paths(g, s, r[None, :], max_order=2, max_length=10.0, s0_ratio=A)[0]
     conv = [p for p in out if p.kind == "conversion"]
     assert conv
     assert not [p for p in conv if p.reflectors[0] == 2]
@@ -228,6 +228,9 @@ def test_tracer_both_orders_and_validity() -> None:
     plain = trace_paths(g, s, r[None, :], max_order=2, max_length=10.0)[0]
     assert not [p for p in plain if p.kind == "conversion"]
     assert len(plain) == len(out) - len(conv)
+    # a converted path meets two edges: not below max_order 2
+    first = trace_paths(g, s, r[None, :], max_order=1, max_length=10.0, s0_ratio=A)[0]
+    assert not [p for p in first if p.kind == "conversion"]
 
 
 # ---- spreading -----------------------------------------------------------------------------
