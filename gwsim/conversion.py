@@ -42,8 +42,8 @@ Spreading (:func:`spreading_length`). A 2D ray tube through a plane interface ke
 footprint on the interface; its perpendicular width scales by ``cos(out)/cos(in)`` and its
 angular width by ``(c_out/c_in) cos(in)/cos(out)`` (differentiated Snell's law). So a
 wavefront of radius ``rho`` leaves with radius ``rho (c_in/c_out) cos^2(out)/cos^2(in)``
-(Červený, *Seismic Ray Theory*, 2001, sec. 4.4: the interface transformation of the
-wavefront curvature, reduced to 2D and a plane interface). With the plane-wave
+(derived here in 2D; the general form is the interface transformation of the wavefront
+curvature in V. Červený, *Seismic Ray Theory*, 2001, ch. 4). With the plane-wave
 displacement coefficients taking the amplitude across each interface, the amplitude at R
 is ``C / sqrt(L_s)`` times the source's 2D law, where
 
