@@ -20,6 +20,15 @@ if TYPE_CHECKING:
 __all__ = ["plot_ascan", "plot_bscan"]
 
 
+#: Line colour of a true arrival by its kind (``truth/arrivals/kind``, docs/dataset.md).
+_KIND_COLOURS = {
+    "direct": "0.4",
+    "reflection": "tab:red",
+    "diffraction": "tab:purple",
+    "conversion": "tab:green",
+}
+
+
 def _processed(
     ds: ogm.Dataset, params: ogm.MappingParams, block: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, float]:
@@ -82,10 +91,9 @@ def plot_ascan(
         for t, kind, rec in zip(
             a["time"][sel][strong], a["kind"][sel][strong], a["receiver"][sel][strong], strict=True
         ):
-            color = {"direct": "0.4", "reflection": "tab:red", "diffraction": "tab:purple"}
             axes[2].axvline(
                 t * 1e6,
-                color=color.get(str(kind), "k"),
+                color=_KIND_COLOURS.get(str(kind), "k"),
                 lw=0.6,
                 ls="-" if rec == 0 else ":",
                 alpha=0.7,
