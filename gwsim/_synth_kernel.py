@@ -119,6 +119,14 @@ def sum_pairs_linear_k(
     Every phase is linear in the bin index, so the sines and the propagation phasor are
     advanced from bin to bin by one complex rotation, and the Fresnel Gaussian
     ``exp(-k_j^2 q)`` by two real factors (``g_{j+1} = g_j b_j``, ``b_{j+1} = b_j c``).
+
+    These recurrences run along the bins, so bins cannot share a SIMD vector; pairs can.
+    Each non-zero pair of line forces is one lane, up to ``_LANES`` lanes at a time: the
+    state of a block of lanes is one flat array with a row of ``_LANES`` values per
+    quantity (:func:`_lane_state`), and :func:`_bin_terms` evaluates and advances every
+    lane of one bin in one loop that LLVM vectorises (the row stride is a compile-time
+    constant, so it can tell the rows apart). Each bin then adds its lanes in pair order,
+    block after block: the sums of :func:`sum_pairs`, in its order.
     """
     nb = gain.shape[0]
     npaths, npair = amp.shape
@@ -126,40 +134,112 @@ def sum_pairs_linear_k(
     total = np.zeros(nb, dtype=np.complex128)
     at_f0 = np.zeros(npaths, dtype=np.complex128)
     acc = np.zeros(nb, dtype=np.complex128)
+    st = np.empty(_ROWS * _LANES)
     for p in range(npaths):
         acc[:] = 0.0
-        for q in range(npair):
-            a = amp[p, q]
-            if a == 0.0:
-                continue
-            d = dist[p, q]
-            st = sin_tx[p, q] * half
-            sr = sin_rx[p, q] * half
-            fq = fresnel[p, q]
-            xt0, dxt = k0 * st, dk * st
-            xr0, dxr = k0 * sr, dk * sr
-            zt = complex(math.cos(xt0), math.sin(xt0))
-            wt = complex(math.cos(dxt), math.sin(dxt))
-            zr = complex(math.cos(xr0), math.sin(xr0))
-            wr = complex(math.cos(dxr), math.sin(dxr))
-            zk = complex(math.cos(k0 * d), -math.sin(k0 * d))
-            wk = complex(math.cos(dk * d), -math.sin(dk * d))
-            g = math.exp(-k0 * k0 * fq)
-            b = math.exp(-fq * (2.0 * k0 * dk + dk * dk))
-            c = math.exp(-2.0 * fq * dk * dk)
+        q0 = 0
+        while q0 < npair:
+            n, q0 = _lane_state(
+                k0, dk, amp[p], dist[p], sin_tx[p], sin_rx[p], fresnel[p], half, q0, st
+            )
             for j in range(nb):
+                _bin_terms(st, n, np.float64(j))
                 if gain[j] != 0.0:
-                    xt = xt0 + j * dxt
-                    xr = xr0 + j * dxr
-                    # near x = 0 the rotated phasor's rounding (~1e-16 per bin) would
-                    # dominate sin(x)/x: there the series is exact to 1e-17
-                    s1 = 1.0 - xt * xt / 6.0 if abs(xt) < SMALL_X else zt.imag / xt
-                    s2 = 1.0 - xr * xr / 6.0 if abs(xr) < SMALL_X else zr.imag / xr
-                    acc[j] += (a * s1 * s2 * g) * zk
-                zt *= wt
-                zr *= wr
-                zk *= wk
-                g *= b
-                b *= c
+                    sr = acc[j].real
+                    si = acc[j].imag
+                    for m in range(n):
+                        sr += st[_TERM_RE * _LANES + m]
+                        si += st[_TERM_IM * _LANES + m]
+                    acc[j] = complex(sr, si)
         _add_path(acc, gain, scalar[p] * weight[p], row[p], rows, p, f0_bin, total, at_f0)
     return total, at_f0
+
+
+#: Lanes (pairs of line forces) of one block of :func:`sum_pairs_linear_k`; a PPM EMAT
+#: pair of 6 periods has 144 pairs, so one block.
+_LANES = 160
+#: Rows of a block (:func:`_lane_state`): 20 of state and the bin's terms (re, im).
+_ROWS = 22
+_TERM_RE = 20
+_TERM_IM = 21
+
+
+@njit(cache=True)
+def _lane_state(
+    k0: float, dk: float, amp: np.ndarray, dist: np.ndarray, sin_tx: np.ndarray,
+    sin_rx: np.ndarray, fresnel: np.ndarray, half: float, q0: int, st: np.ndarray,
+) -> tuple[int, int]:  # fmt: skip
+    """Bin-0 state of the next (up to ``_LANES``) pairs from ``q0`` on whose amplitude
+    is not zero, into ``st``; returns their number and the pair where the next block
+    starts. Rows of ``_LANES`` values: 0-1 the generator-side sinc phasor ``exp(i x_t)``
+    (re, im) and 2-3 its rotation per bin; 4-7 the same for the receiver side
+    (``x_r``); 8-9 the propagation phasor ``exp(-i k d)`` and 10-11 its rotation; 12-14
+    the Fresnel factors g, b, c; 15 the amplitude; 16-17 ``x_t`` at bin 0 and its step
+    per bin; 18-19 ``x_r``'s."""
+    L = _LANES
+    n = 0
+    q = q0
+    while q < amp.shape[0] and n < L:
+        a = amp[q]
+        if a != 0.0:
+            ht = sin_tx[q] * half
+            hr = sin_rx[q] * half
+            d = dist[q]
+            fq = fresnel[q]
+            xt0, dxt = k0 * ht, dk * ht
+            xr0, dxr = k0 * hr, dk * hr
+            st[0 * L + n] = math.cos(xt0)
+            st[1 * L + n] = math.sin(xt0)
+            st[2 * L + n] = math.cos(dxt)
+            st[3 * L + n] = math.sin(dxt)
+            st[4 * L + n] = math.cos(xr0)
+            st[5 * L + n] = math.sin(xr0)
+            st[6 * L + n] = math.cos(dxr)
+            st[7 * L + n] = math.sin(dxr)
+            st[8 * L + n] = math.cos(k0 * d)
+            st[9 * L + n] = -math.sin(k0 * d)
+            st[10 * L + n] = math.cos(dk * d)
+            st[11 * L + n] = -math.sin(dk * d)
+            st[12 * L + n] = math.exp(-k0 * k0 * fq)
+            st[13 * L + n] = math.exp(-fq * (2.0 * k0 * dk + dk * dk))
+            st[14 * L + n] = math.exp(-2.0 * fq * dk * dk)
+            st[15 * L + n] = a
+            st[16 * L + n] = xt0
+            st[17 * L + n] = dxt
+            st[18 * L + n] = xr0
+            st[19 * L + n] = dxr
+            n += 1
+        q += 1
+    return n, q
+
+
+@njit(cache=True)
+def _bin_terms(st: np.ndarray, n: int, j: float) -> None:
+    """Every lane's term at bin ``j`` into rows ``_TERM_RE``, ``_TERM_IM`` of ``st``, then
+    its state advanced to bin ``j + 1``; no lane depends on another. Near x = 0 the
+    rotated phasor's rounding (~1e-16 per bin) would dominate ``sin(x)/x``: there the
+    series is used, exact to 1e-17."""
+    L = _LANES
+    for m in range(n):
+        xt = st[16 * L + m] + j * st[17 * L + m]
+        xr = st[18 * L + m] + j * st[19 * L + m]
+        s1 = 1.0 - xt * xt / 6.0 if abs(xt) < SMALL_X else st[1 * L + m] / xt
+        s2 = 1.0 - xr * xr / 6.0 if abs(xr) < SMALL_X else st[5 * L + m] / xr
+        f = st[15 * L + m] * s1 * s2 * st[12 * L + m]
+        st[_TERM_RE * L + m] = f * st[8 * L + m]
+        st[_TERM_IM * L + m] = f * st[9 * L + m]
+        # z <- z w for the three phasors
+        re = st[0 * L + m]
+        im = st[1 * L + m]
+        st[0 * L + m] = re * st[2 * L + m] - im * st[3 * L + m]
+        st[1 * L + m] = re * st[3 * L + m] + im * st[2 * L + m]
+        re = st[4 * L + m]
+        im = st[5 * L + m]
+        st[4 * L + m] = re * st[6 * L + m] - im * st[7 * L + m]
+        st[5 * L + m] = re * st[7 * L + m] + im * st[6 * L + m]
+        re = st[8 * L + m]
+        im = st[9 * L + m]
+        st[8 * L + m] = re * st[10 * L + m] - im * st[11 * L + m]
+        st[9 * L + m] = re * st[11 * L + m] + im * st[10 * L + m]
+        st[12 * L + m] *= st[13 * L + m]  # g <- g b
+        st[13 * L + m] *= st[14 * L + m]  # b <- b c
