@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import hashlib
 import os
-from collections.abc import Iterator
+from collections.abc import Generator, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -103,7 +103,7 @@ class AScans:
         a = self.load()
         return a if dtype is None else a.astype(dtype)
 
-    def iter_chunks(self, chunk: int = 16) -> Iterator[tuple[int, np.ndarray]]:
+    def iter_chunks(self, chunk: int = 16) -> Generator[tuple[int, np.ndarray], None, None]:
         """Yield ``(first_pose_index, block)`` with block (k <= chunk, A, R, T) float32,
         with the file open once."""
         import h5py

@@ -15,6 +15,8 @@ R1 is the receiver with the larger sensor-frame x (it hears forward echoes first
 
 from __future__ import annotations
 
+import contextlib
+import itertools
 import math
 import threading
 from collections import deque
@@ -369,12 +371,17 @@ def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTabl
     nmax = p.echoes_per_direction
     cols: dict[str, list[Any]] = {k: [] for k in ECHO_COLUMNS}
     chunks = ds.ascan.iter_chunks(16)
-    lock = threading.Lock()
+    turn = threading.Condition()
+    reads = [0]  # blocks read so far
 
-    def next_chunk() -> tuple[int, tuple[Any, ...]] | None:
-        """Read (one thread at a time) and process the next block of poses."""
-        with lock:
+    def read_and_process(k: int) -> tuple[int, tuple[Any, ...]] | None:
+        """Read block ``k`` of the file (jobs read in their submission order, one at a
+        time, whichever thread runs them) and process it; None past the last block."""
+        with turn:
+            turn.wait_for(lambda: reads[0] == k)
             item = next(chunks, None)
+            reads[0] += 1
+            turn.notify_all()
         if item is None:
             return None
         env, zr, mf = _process_chunk(item[1], ds.excitation, fs, p, tpl)
@@ -383,12 +390,15 @@ def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTabl
 
     # PREFETCH worker threads read and process the next blocks (FFTs and compiled loops,
     # which release the GIL) while this thread picks, splits and pairs the peaks of the
-    # current one, in order; every block is processed alone and the same way, so the
-    # result does not depend on the threads
-    with ThreadPoolExecutor(max_workers=PREFETCH) as pool:
-        pending = deque(pool.submit(next_chunk) for _ in range(PREFETCH))
+    # current one. Job k reads block k and its result is used k-th, and every block is
+    # processed alone and the same way, so the result does not depend on the threads.
+    # On the way out the pool is shut down first, then the generator (and the file it
+    # holds open) closed, also after an error.
+    jobs = itertools.count()
+    with contextlib.closing(chunks), ThreadPoolExecutor(max_workers=PREFETCH) as pool:
+        pending = deque(pool.submit(read_and_process, next(jobs)) for _ in range(PREFETCH))
         while (done := pending.popleft().result()) is not None:
-            pending.append(pool.submit(next_chunk))
+            pending.append(pool.submit(read_and_process, next(jobs)))
             ip0, (env_chunk, zr_chunk, mf_chunk, envn_chunk) = done
             # the noise estimates here, beside the worker's FFTs (np.median releases the GIL)
             med = np.median(np.abs(zr_chunk), axis=-1, overwrite_input=True)

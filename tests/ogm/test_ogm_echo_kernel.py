@@ -141,9 +141,20 @@ def test_block_chain_equals_the_separate_steps(with_template):
     np.testing.assert_allclose(mf, c0, rtol=0, atol=1e-12 * np.abs(c0).max())
 
 
-def test_echo_table_does_not_depend_on_the_thread_count(tmp_path):
+def test_echo_table_does_not_depend_on_threads_or_their_timing(tmp_path, monkeypatch):
+    """The echo table is the same with one numba thread, and with three prefetching
+    worker threads of which the first submitted job starts last (so the jobs reach the
+    file out of their order): job k must still read block k and its result be used
+    k-th. 40 poses = 3 blocks of 16 and a short one past them, so the end of the file is
+    covered too. (Before the fix the second job read block 0 here and the table came out
+    of pose order.)"""
+    import time
+    from concurrent.futures import ThreadPoolExecutor
+
+    import ogm.echoes as echoes
+
     rng = np.random.default_rng(8)
-    poses = np.column_stack([rng.uniform(0.2, 1.0, 20), rng.uniform(0.2, 0.8, 20), np.zeros(20)])
+    poses = np.column_stack([rng.uniform(0.2, 1.0, 40), rng.uniform(0.2, 0.8, 40), np.zeros(40)])
     path = synth.write_dataset(tmp_path / "r.h5", poses, noise=0.01, seed=2)
     ds = ogm.read_dataset(path)
     threads = numba.get_num_threads()
@@ -152,7 +163,25 @@ def test_echo_table_does_not_depend_on_the_thread_count(tmp_path):
         one = ogm.extract_echoes(ds).columns()
     finally:
         numba.set_num_threads(threads)
+
+    class FirstJobLate(ThreadPoolExecutor):
+        submitted = 0
+
+        def submit(self, fn, /, *args, **kwargs):  # type: ignore[no-untyped-def]
+            FirstJobLate.submitted += 1
+            if FirstJobLate.submitted == 1:
+
+                def late(*a, **k):  # type: ignore[no-untyped-def]
+                    time.sleep(0.2)
+                    return fn(*a, **k)
+
+                return super().submit(late, *args, **kwargs)
+            return super().submit(fn, *args, **kwargs)
+
+    monkeypatch.setattr(echoes, "PREFETCH", 3)
+    monkeypatch.setattr(echoes, "ThreadPoolExecutor", FirstJobLate)
     many = ogm.extract_echoes(ds).columns()
-    assert len(one["range"]) > 0
+    assert FirstJobLate.submitted >= 4
+    assert len(one["range"]) > 0 and len(np.unique(one["pose"])) > 30
     for k, v in one.items():
         np.testing.assert_array_equal(v, many[k], err_msg=k)
