@@ -316,11 +316,11 @@ class Synthesizer:
         edge_theta: list[float] = []
         freq_dep: dict[int, NDArray[np.complex128]] = {}
         diffracted: dict[float, list[int]] = {}
-        conv_path: list[int] = []
+        no_conversion: list[int] = []  # converted paths of SHn > 0: zero
         for i, p in enumerate(paths):
             c: NDArray[np.complex128] | None = None
             if p.kind == "conversion" and mode.n > 0:
-                conv_path.append(i)  # SHn>0 do not convert to S0 (to Lamb modes: not modelled)
+                no_conversion.append(i)  # SHn>0 convert to Lamb modes (not modelled), not S0
             for rid, theta, on_weld in zip(
                 () if p.kind == "conversion" else p.reflectors,
                 p.incidence,
@@ -349,8 +349,8 @@ class Synthesizer:
         if edge_path:
             r = self._edge(mode, np.asarray(edge_theta))
             np.multiply.at(scalar, np.asarray(edge_path), r)
-        if conv_path:
-            scalar[np.asarray(conv_path)] = 0.0  # SH0 -> S0 -> SH0: C is in the pair terms
+        if no_conversion:  # (an SH0 converted path's coefficient is in its pair terms)
+            scalar[np.asarray(no_conversion)] = 0.0
         for wedge_n, idx in diffracted.items():
             g = np.array([paths[i].diffraction for i in idx], dtype=np.float64)
             d = wedge_diffraction(
