@@ -77,7 +77,14 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from ._paths_kernel import _blocked, _leg_crossings, _on_wetted_side
+from ._paths_kernel import (
+    _blocked,
+    _grow_1,
+    _grow_f,
+    _grow_i,
+    _leg_crossings,
+    _on_wetted_side,
+)
 
 __all__ = [
     "conversion_coefficient",
@@ -342,19 +349,11 @@ def trace_conversions(seg, weld, src, rec, max_length, a):
                 nc = _leg_crossings(seg, weld, sx, sy, px, py, -1, ia, c_seg, c_ang, 0)
                 nc = _leg_crossings(seg, weld, qx, qy, rx, ry, ib, -1, c_seg, c_ang, nc)
                 if npth == P_i.shape[0]:
-                    P_i2 = np.empty((2 * npth, 5), dtype=np.int64)
-                    P_i2[:npth] = P_i
-                    P_i = P_i2
-                    P_f2 = np.empty((2 * npth, 11))
-                    P_f2[:npth] = P_f
-                    P_f = P_f2
+                    P_i = _grow_i(P_i, 2 * npth)
+                    P_f = _grow_f(P_f, 2 * npth)
                 if ncr + nc > C_s.shape[0]:
-                    C_s2 = np.empty(2 * (ncr + nc), dtype=np.int64)
-                    C_s2[:ncr] = C_s[:ncr]
-                    C_s = C_s2
-                    C_a2 = np.empty(2 * (ncr + nc))
-                    C_a2[:ncr] = C_a[:ncr]
-                    C_a = C_a2
+                    C_s = _grow_1(C_s, 2 * (ncr + nc))
+                    C_a = _grow_1(C_a, 2 * (ncr + nc))
                 P_i[npth, 0] = r
                 P_i[npth, 1] = ia
                 P_i[npth, 2] = ib
