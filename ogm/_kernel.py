@@ -519,6 +519,20 @@ def _band_rows(
 
 
 @njit(cache=True, error_model="numpy")
+def _with_bands(r0: int, r1: int, bands: np.ndarray) -> tuple[int, int]:
+    """The smallest row span holding rows ``r0..r1`` (empty when ``r1 < r0``) and every
+    non-empty band span ``bands[k] = (first, last)`` of one cone (:func:`_band_rows`)."""
+    for k in range(bands.shape[0]):
+        if bands[k, 1] >= bands[k, 0]:
+            if r1 < r0:
+                r0, r1 = bands[k, 0], bands[k, 1]
+            else:
+                r0 = min(r0, bands[k, 0])
+                r1 = max(r1, bands[k, 1])
+    return r0, r1
+
+
+@njit(cache=True, error_model="numpy")
 def _row_stride(n: int) -> int:
     """A stride coprime to n: ``(i * stride) % n`` visits 0..n-1 in a scattered order,
     which balances the static chunks of ``prange`` across threads."""
@@ -667,14 +681,7 @@ def apply_cones(
             geo[c, 8] = min(geo[c, 8], lo_hi[c, 1])
             geo[c, 9] = lo_hi[c, 0]
         rows[c, 2], rows[c, 3] = _sector_rows(ay, th, beta, 0.0, geo[c, 8], y0, res, ny)
-        rows[c, 0], rows[c, 1] = rows[c, 2], rows[c, 3]
-        for k in range(kmax):
-            if brows[c, k, 1] >= brows[c, k, 0]:
-                if rows[c, 1] < rows[c, 0]:
-                    rows[c, 0], rows[c, 1] = brows[c, k, 0], brows[c, k, 1]
-                else:
-                    rows[c, 0] = min(rows[c, 0], brows[c, k, 0])
-                    rows[c, 1] = max(rows[c, 1], brows[c, k, 1])
+        rows[c, 0], rows[c, 1] = _with_bands(rows[c, 2], rows[c, 3], brows[c])
     # One parallel region over rows; each row applies every cone in order, so each cell
     # sees its updates in cone order whatever the thread count (bit-identical results).
     # Rows are visited in a scattered order (stride coprime to ny) to balance the static
@@ -714,7 +721,6 @@ def occupied_evidence(
     ny, nx = ev.shape
     h = 0.5 * alpha
     inv2s2 = 1.0 / (2.0 * sigma * sigma)
-    kmax = ez.shape[1]
     n = cx.shape[0]
     geo = np.empty((n, 6))
     rows = np.empty((n, 2), dtype=np.int64)
@@ -724,14 +730,7 @@ def occupied_evidence(
         geo[c, 0], geo[c, 1] = math.cos(th - beta), math.sin(th - beta)
         geo[c, 2], geo[c, 3] = math.cos(th + beta), math.sin(th + beta)
         geo[c, 4], geo[c, 5] = math.cos(th), math.sin(th)
-        rows[c, 0], rows[c, 1] = 1, 0
-        for k in range(kmax):
-            if brows[c, k, 1] >= brows[c, k, 0]:
-                if rows[c, 1] < rows[c, 0]:
-                    rows[c, 0], rows[c, 1] = brows[c, k, 0], brows[c, k, 1]
-                else:
-                    rows[c, 0] = min(rows[c, 0], brows[c, k, 0])
-                    rows[c, 1] = max(rows[c, 1], brows[c, k, 1])
+        rows[c, 0], rows[c, 1] = _with_bands(1, 0, brows[c])
     stride = _row_stride(ny)
     for i in prange(ny):
         iy = (i * stride) % ny
