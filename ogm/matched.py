@@ -259,6 +259,10 @@ def split_peak(
 
     Returns ``((index_1, |A_1|), (index_2, |A_2|))`` (fractional indices, amplitudes in
     reference units), or None (keep the single echo).
+
+    :func:`ogm.extract_echoes` runs the compiled form, :func:`ogm._echo_kernel.split_peaks`,
+    on all peaks of a receiver at once; this function is its readable reference (the
+    tests compare the two).
     """
     e = tpl.energy
     n = c.size
