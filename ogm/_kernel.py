@@ -22,10 +22,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from llvmlite import ir
 from numba import njit, prange, types
 from numba.extending import intrinsic
 
-__all__ = ["apply_cones", "occupied_evidence", "shadow_limits", "block_distance"]
+__all__ = ["apply_cones", "occupied_evidence"]
 
 _T3P8 = 2.41421356237309504880
 _MOREBITS = 6.123233995736765886130e-17
@@ -50,6 +51,18 @@ _Q0, _Q1, _Q2, _Q3, _Q4 = (
     4.328810604912902668951e2,
     4.853903996359136964868e2,
     1.945506571482613964425e2,
+)
+
+#: log2(e)
+_LOG2E = 1.4426950408889634073599
+#: Cephes ``expf`` polynomial
+_G0, _G1, _G2, _G3, _G4, _G5 = (
+    np.float32(1.9875691500e-4),
+    np.float32(1.3981999507e-3),
+    np.float32(8.3334519073e-3),
+    np.float32(4.1665795894e-2),
+    np.float32(1.6666665459e-1),
+    np.float32(5.0000001201e-1),
 )
 
 #: fastmath flags of the float32 free loops: fused multiply-adds (``contract``) and the
@@ -396,26 +409,110 @@ def _free_shadowed(
                         lmin, lmax, rb, tanb <= 0.66)  # fmt: skip
 
 
+@intrinsic
+def _i32_as_f32(typingctx, x):  # type: ignore[no-untyped-def, unused-ignore]
+    """The float32 whose bits are the int32 ``x`` (an LLVM ``bitcast``; vectorises)."""
+    if x != types.int32:
+        return None
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def, unused-ignore]
+        return builder.bitcast(args[0], ir.FloatType())
+
+    return types.float32(types.int32), codegen
+
+
+@njit(cache=True, fastmath=_FAST32, error_model="numpy")
+def _gauss_f32(q: np.float32, k2: np.float32) -> np.float32:
+    """``exp(-k2 atan(q)^2)`` for ``q >= 0`` in float32, branch-free so that it
+    vectorises (called from a loop; LLVM inlines it): Cephes ``atanf`` with its range
+    reduction (relative error ~2e-7) and Cephes ``expf`` (~1e-7; its argument clamped at
+    -87, so that ``2^n`` stays a normal float32: below that the result is ~1e-38, which
+    nothing added to it can tell from 0). The occupied increment of a cell is ``l_occ``
+    times this, with ``q = |v| / u`` in the beam frame and ``k2 = 1 / (2 sigma^2)``."""
+    big = q > np.float32(_T3P8)
+    mid = q > np.float32(_TAN_PI_8)
+    one = np.float32(1.0)
+    xr = -one / q if big else ((q - one) / (q + one) if mid else q)
+    y0 = np.float32(math.pi / 2) if big else (np.float32(math.pi / 4) if mid else np.float32(0.0))
+    z = xr * xr
+    a = y0 + (xr + (xr * z) * (_F3 + z * (_F2 + z * (_F1 + z * _F0))))
+    x = -(a * a) * k2
+    x = x if x > np.float32(-87.0) else np.float32(-87.0)
+    n = np.float32(math.floor(x * np.float32(_LOG2E) + np.float32(0.5)))
+    g = (x - n * np.float32(0.693359375)) - n * np.float32(-2.12194440e-4)
+    p = _G0 * g + _G1
+    p = (((p * g + _G2) * g + _G3) * g + _G4) * g + _G5
+    e = (p * (g * g) + g) + np.float32(1.0)
+    bits = np.int32((np.int32(n) + np.int32(127)) << np.int32(23))
+    return e * _i32_as_f32(bits)  # type: ignore[call-arg]
+
+
+@njit(cache=True, error_model="numpy")
+def _band_run(
+    row: np.ndarray, c0: int, c1: int, x0: float, res: float, ax: float, dy: float,
+    ct: float, st: float, zk: float, zp: float, h: float, tanb: float, k2: np.float32,
+    l_occ: float, l0: float, lmin: float, lmax: float, evidence: bool,
+) -> int:  # fmt: skip
+    """The cells of occupied band k among row[c0:c1+1]: ``|r - z_k| < h``, ``r > 0``,
+    ``u > 0`` and ``|v| <= u tan(beta)`` (``|phi| <= beta``) in the beam frame, and not in
+    the previous band (``|r - z_p| < h``; ``zp = inf`` for the first: bands are ascending,
+    so a cell of band k that lies in an earlier band lies in band k-1). Which cells,
+    float64 (the reference's rule); their increment ``l_occ exp(-phi^2 / (2 sigma^2))``
+    from :func:`_gauss_f32` (float32), the sum in float64. Branch-free: LLVM vectorises
+    the run. ``evidence``: the bare increment, no ``l0`` nor clamping. Returns the cells
+    updated."""
+    _simd_hints()  # type: ignore[call-arg]
+    seg = row[c0 : c1 + 1]
+    cnt = 0
+    dy2 = dy * dy
+    dyst = dy * st
+    dyct = dy * ct
+    for k in range(seg.shape[0]):
+        dx = x0 + (c0 + k + 0.5) * res - ax
+        r = math.sqrt(dx * dx + dy2)
+        u = dx * ct + dyst
+        w = dyct - dx * st
+        aw = w if w >= 0.0 else -w
+        inside = (
+            (abs(r - zk) < h) & (r != 0.0) & (u > 0.0) & (aw <= u * tanb)
+            & (not abs(r - zp) < h)
+        )  # fmt: skip
+        # q finite in every lane (the float32 loop assumes no inf): u <= 0 is outside
+        q = np.float32(aw) / np.float32(u if u > 1e-30 else 1e-30)
+        inc = l_occ * np.float64(_gauss_f32(q, k2))
+        old = np.float64(seg[k])
+        new = old + inc if evidence else min(max(old + inc - l0, lmin), lmax)
+        seg[k] = np.float32(new) if inside else seg[k]
+        cnt += 1 if inside else 0
+    return cnt
+
+
 @njit(cache=True, error_model="numpy")
 def _occ_row(
     row: np.ndarray, iy: int, dy: float, nx: int, x0: float, res: float, ax: float,
     ct: float, st: float, u1x: float, u1y: float, u2x: float, u2y: float,
-    ez_c: np.ndarray, brows_c: np.ndarray, beta: float, h: float, inv2s2: float,
+    ez: np.ndarray, brows: np.ndarray, c: int, beta: float, h: float, inv2s2: float,
     l_occ: float, l0: float, lmin: float, lmax: float, evidence: bool,
 ) -> int:  # fmt: skip
     """Occupied bands ``|r - z_k| < alpha / 2`` of one cone on one row (a few cells),
-    scalar float64, the reference's formula: ``|phi|`` as ``atan(|v| / u)`` in the beam
-    frame (Cephes ``atan``, ~1e-16, reduced only beyond 0.66; cells with ``u <= 0`` are
-    outside any cone with beta < pi/2) and ``exp``; band k only on its rows
-    ``brows_c[k]``. ``evidence``: add the bare increment (no ``l0``, no clamping), for
-    the shadow evidence grid."""
-    kmax = ez_c.shape[0]
+    float64 with the reference's formula (:func:`_band_run`): ``|phi|`` as
+    ``atan(|v| / u)`` in the beam frame (Cephes ``atan``, ~1e-16; cells with ``u <= 0``
+    are outside any cone with beta < pi/2) and ``exp``; band k only on its rows
+    ``brows[c, k]``, on the (one or two) column runs where the band's annulus meets the
+    wedge. ``evidence``: add the bare increment (no ``l0``, no clamping), for the shadow
+    evidence grid."""
+    kmax = ez.shape[1]
     n_row = 0
+    zp = np.inf
+    tanb = math.tan(beta)
+    k2 = np.float32(inv2s2)
     for k in range(kmax):
-        zk = ez_c[k]
+        zk = ez[c, k]
         if not zk < np.inf:
             break
-        if iy < brows_c[k, 0] or iy > brows_c[k, 1]:
+        if k > 0:
+            zp = ez[c, k - 1]
+        if iy < brows[c, k, 0] or iy > brows[c, k, 1]:
             continue
         lo, hi = _span(dy, zk + h, u1x, u1y, u2x, u2y)
         if hi < lo:
@@ -435,32 +532,9 @@ def _occ_row(
                 continue
             c0 = max(0, int(math.ceil((ax + a - x0) / res - 0.5)) - 1)
             c1 = min(nx - 1, int(math.floor((ax + b - x0) / res - 0.5)) + 1)
-            for ix in range(c0, c1 + 1):
-                dx = x0 + (ix + 0.5) * res - ax
-                r = math.sqrt(dx * dx + dy * dy)
-                if not abs(r - zk) < h or r == 0.0:
-                    continue
-                u = dx * ct + dy * st
-                if not u > 0.0:
-                    continue
-                w = dy * ct - dx * st
-                q = (w if w >= 0.0 else -w) / u
-                aphi = _atan_small(q) if q <= 0.66 else _atan_pos(q)
-                if aphi > beta:
-                    continue
-                earlier = False
-                for j in range(k):
-                    if abs(r - ez_c[j]) < h:
-                        earlier = True
-                if earlier:
-                    continue
-                inc = l_occ * math.exp(-(aphi * aphi) * inv2s2)
-                if evidence:
-                    row[ix] = np.float32(np.float64(row[ix]) + inc)
-                else:
-                    new = min(max(np.float64(row[ix]) + inc - l0, lmin), lmax)
-                    row[ix] = np.float32(new)
-                n_row += 1
+            if c1 >= c0:
+                n_row += _band_run(row, c0, c1, x0, res, ax, dy, ct, st, zk, zp, h, tanb,
+                                   k2, l_occ, l0, lmin, lmax, evidence)  # fmt: skip
     return n_row
 
 
@@ -558,8 +632,9 @@ def _row(
     u1y: float,
     u2x: float,
     u2y: float,
-    ez_c: np.ndarray,
-    brows_c: np.ndarray,
+    ez: np.ndarray,
+    brows: np.ndarray,
+    c: int,
     free_row: bool,
     r_free: float,
     beta: float,
@@ -603,7 +678,7 @@ def _row(
                                 l_free, l0, lmin, lmax)  # fmt: skip
                     n_row += c1 - c0 + 1
     # pass 2: occupied bands
-    n_row += _occ_row(row, iy, dy, nx, x0, res, ax, ct, st, u1x, u1y, u2x, u2y, ez_c, brows_c,
+    n_row += _occ_row(row, iy, dy, nx, x0, res, ax, ct, st, u1x, u1y, u2x, u2y, ez, brows, c,
                       beta, h, inv2s2, l_occ, l0, lmin, lmax, False)  # fmt: skip
     return n_row
 
@@ -699,7 +774,7 @@ def apply_cones(
             free_row = iy >= rows[c, 2] and iy <= rows[c, 3]
             acc += _row(
                 row, iy, yc - cy[c], nx, x0, res, cx[c], ctheta[c], geo[c, 0], geo[c, 1],
-                geo[c, 2], geo[c, 3], geo[c, 4], geo[c, 5], ez[c], brows[c],
+                geo[c, 2], geo[c, 3], geo[c, 4], geo[c, 5], ez, brows, c,
                 free_row, geo[c, 8], beta, tanb, z_max, h, inv2s2,
                 l_occ, l_free, l0, lmin, lmax, shadow, lims[c], nk[c], geo[c, 9],
             )  # fmt: skip
@@ -740,159 +815,6 @@ def occupied_evidence(
             if iy < rows[c, 0] or iy > rows[c, 1]:
                 continue
             _occ_row(row, iy, yc - cy[c], nx, x0, res, cx[c], geo[c, 4], geo[c, 5],
-                     geo[c, 0], geo[c, 1], geo[c, 2], geo[c, 3], ez[c], brows[c], beta, h,
+                     geo[c, 0], geo[c, 1], geo[c, 2], geo[c, 3], ez, brows, c, beta, h,
                      inv2s2,
                      l_occ, 0.0, 0.0, 0.0, True)  # fmt: skip
-
-
-#: Side (cells) of the blocks of :func:`block_distance`.
-SHADOW_BLOCK = 2
-
-
-@njit(cache=True, parallel=True, error_model="numpy")
-def block_distance(ev: np.ndarray, thr: float) -> np.ndarray:
-    """Chessboard distance, in blocks of ``SHADOW_BLOCK`` x ``SHADOW_BLOCK`` cells (capped
-    at 255), from each block to the nearest block holding a cell with ``ev >= thr``
-    (uint8; 0 for such a block). A sample in a block at distance d >= 2 has no such cell
-    within ``(d - 1) SHADOW_BLOCK`` cells in x and in y, which lets a shadow ray skip
-    that far (:func:`shadow_limits`)."""
-    b = SHADOW_BLOCK
-    ny, nx = ev.shape
-    by, bx = -(-ny // b), -(-nx // b)
-    d = np.empty((by, bx), dtype=np.uint8)
-    for i in prange(by):
-        for j in range(bx):
-            hit = False
-            for iy in range(i * b, min(ny, i * b + b)):
-                for ix in range(j * b, min(nx, j * b + b)):
-                    hit = hit or ev[iy, ix] >= thr
-            d[i, j] = 0 if hit else 255
-    for i in range(by):  # forward sweep: neighbours above and to the left
-        for j in range(bx):
-            v = np.int64(d[i, j])
-            if j > 0:
-                v = min(v, d[i, j - 1] + 1)
-            if i > 0:
-                v = min(v, d[i - 1, j] + 1)
-                if j > 0:
-                    v = min(v, d[i - 1, j - 1] + 1)
-                if j < bx - 1:
-                    v = min(v, d[i - 1, j + 1] + 1)
-            d[i, j] = v
-    for i in range(by - 1, -1, -1):  # backward sweep: below and to the right
-        for j in range(bx - 1, -1, -1):
-            v = np.int64(d[i, j])
-            if j < bx - 1:
-                v = min(v, d[i, j + 1] + 1)
-            if i < by - 1:
-                v = min(v, d[i + 1, j] + 1)
-                if j > 0:
-                    v = min(v, d[i + 1, j - 1] + 1)
-                if j < bx - 1:
-                    v = min(v, d[i + 1, j + 1] + 1)
-            d[i, j] = v
-    return d
-
-
-#: Rays of one cone marched together (independent dependency chains overlap).
-_RAY_GROUP = 8
-
-
-@njit(cache=True, parallel=True, error_model="numpy")
-def shadow_limits(
-    ev: np.ndarray, dist: np.ndarray, x0: float, y0: float, res: float, cx: np.ndarray,
-    cy: np.ndarray, ctheta: np.ndarray, r_free: np.ndarray, beta: float, h: float,
-    thr: float, k_cap: int,
-) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """Shadow pass 2a: per cone, the free limit of each of ``nk[c]`` rays across the cone.
-
-    Ray k of cone c leaves the apex at ``theta - beta + (k + 1/2) * 2 beta / nk[c]`` (the
-    centre of bin k) and is sampled every half cell from one cell out, ``s = res,
-    1.5 res, 2 res, ...`` (the cell containing each point; outside the grid nothing
-    blocks; half cells, so that a ray cannot step over the corner of a cell) up to
-    ``r_free[c] + h``. At the first sample with ``ev >= thr`` and ``s - h < r_free[c]``:
-    limit ``s - h``; else ``inf`` (the cone's own free limit applies).
-
-    ``nk[c] = ceil(2 beta R / res)`` clipped to ``[8, k_cap]``, R the marched reach
-    (``r_free + h``, at most the farthest grid corner): neighbouring rays are at most one
-    cell apart at the reach unless capped. ``dist`` is :func:`block_distance` of ``ev``: from
-    a sample in a block at distance d >= 2 the next ``2 (d - 1) SHADOW_BLOCK - 1`` samples
-    (less than ``(d - 1) SHADOW_BLOCK`` cells on) cannot hold such a cell and are skipped
-    (the same result as testing each sample). ``_RAY_GROUP`` rays are marched together.
-
-    Returns ``tab`` (n, k_cap) float32, the limits (``tab[c, :nk[c]]``; the rest
-    ``inf``), and ``nk``. Cones in parallel, each
-    writing its own rows: deterministic."""
-    ny, nx = ev.shape
-    n = cx.shape[0]
-    gx1 = x0 + nx * res
-    gy1 = y0 + ny * res
-    tab = np.full((n, k_cap), np.inf, dtype=np.float32)
-    nk = np.ones(n, dtype=np.int64)
-    bs = SHADOW_BLOCK
-    step = 0.5 * res
-    g_n = _RAY_GROUP
-    stride = _row_stride(n)
-    for i in prange(n):
-        c = (i * stride) % n  # scattered: neighbouring cones cost alike
-        ax, ay, rf = cx[c], cy[c], r_free[c]
-        if not rf > 0.0:
-            continue
-        far = 0.0
-        for qx in (x0, gx1):
-            for qy in (y0, gy1):
-                far = max(far, math.hypot(qx - ax, qy - ay))
-        reach = min(rf + h, far)
-        kc = min(k_cap, max(8, int(math.ceil(2.0 * beta * reach / res))))
-        nk[c] = kc
-        dphi = 2.0 * beta / kc
-        uxs = np.empty(g_n)
-        uys = np.empty(g_n)
-        js = np.empty(g_n, dtype=np.int64)
-        j1s = np.empty(g_n, dtype=np.int64)
-        lims = np.empty(g_n)
-        for k0 in range(0, kc, g_n):
-            g_m = min(g_n, kc - k0)
-            for g in range(g_m):
-                ang = ctheta[c] - beta + (k0 + g + 0.5) * dphi
-                ux, uy = math.cos(ang), math.sin(ang)
-                t0, t1 = 0.0, reach
-                if ux != 0.0:
-                    ta, tb = (x0 - ax) / ux, (gx1 - ax) / ux
-                    t0, t1 = max(t0, min(ta, tb)), min(t1, max(ta, tb))
-                elif not x0 <= ax < gx1:
-                    t1 = -1.0
-                if uy != 0.0:
-                    ta, tb = (y0 - ay) / uy, (gy1 - ay) / uy
-                    t0, t1 = max(t0, min(ta, tb)), min(t1, max(ta, tb))
-                elif not y0 <= ay < gy1:
-                    t1 = -1.0
-                uxs[g], uys[g] = ux, uy
-                lims[g] = np.inf  # unblocked: the float64 free test of the row span decides
-                # samples every half cell from one cell out: s = j * res / 2, j >= 2
-                js[g] = max(2, int(math.ceil(t0 / step)))
-                j1s[g] = int(math.floor(t1 / step)) if t1 >= t0 else -1
-            live = True
-            while live:
-                live = False
-                for g in range(g_m):
-                    j = js[g]
-                    if j > j1s[g]:
-                        continue
-                    live = True
-                    sj = j * step
-                    ix = int(math.floor((ax + sj * uxs[g] - x0) / res))
-                    iy = int(math.floor((ay + sj * uys[g] - y0) / res))
-                    nxt = j + 1
-                    if 0 <= ix < nx and 0 <= iy < ny:
-                        d = np.int64(dist[iy // bs, ix // bs])
-                        if d >= 2:
-                            nxt = j + 2 * (d - 1) * bs - 1
-                        elif ev[iy, ix] >= thr:
-                            if sj - h < rf:
-                                lims[g] = sj - h
-                            nxt = j1s[g] + 1
-                    js[g] = nxt
-            for g in range(g_m):
-                tab[c, k0 + g] = np.float32(lims[g])
-    return tab, nk

@@ -172,14 +172,14 @@ def shadow_limits(
     cones: Cones,
     params: MappingParams,
     *,
-    dist: np.ndarray | None = None,
+    reflectors: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Shadow pass 2a: per cone, the free limit of each ray bin, ``(tab, nk)``:
     ``tab[c, :nk[c]]`` float32 (m; ``inf`` = not shadowed). See
-    :func:`ogm._kernel.shadow_limits`. ``dist``: the :func:`ogm._kernel.block_distance`
-    of ``evidence`` (computed when not given)."""
-    from ._kernel import block_distance
-    from ._kernel import shadow_limits as kernel
+    :func:`ogm._shadow_kernel.shadow_limits`. ``reflectors``: the
+    :func:`ogm._shadow_kernel.reflector_cells` of ``evidence`` (computed when not given)."""
+    from ._shadow_kernel import reflector_cells
+    from ._shadow_kernel import shadow_limits as kernel
 
     assert params.beta is not None
     x, y, th, ez = _arrays(cones)
@@ -187,10 +187,11 @@ def shadow_limits(
     z1 = ez[:, 0] if ez.shape[1] else np.full(x.size, np.inf)
     r_free = np.where(z1 < np.inf, z1 - h, _no_echo_range(params))
     ev = np.ascontiguousarray(evidence, dtype=np.float32)
-    if dist is None:
-        dist = block_distance(ev, params.shadow_evidence)
+    if reflectors is None:
+        reflectors = reflector_cells(ev, params.shadow_evidence)
+    tiles, ends, cells = reflectors
     return kernel(
-        ev, dist, grid.origin[0], grid.origin[1], grid.resolution, x, y, th,
+        ev, tiles, ends, cells, grid.origin[0], grid.origin[1], grid.resolution, x, y, th,
         np.ascontiguousarray(r_free), params.beta, h, params.shadow_evidence,
         SHADOW_RAYS_MAX,
     )  # fmt: skip
@@ -225,20 +226,20 @@ def apply_cones_to_grid(
             raise MappingInputError("evidence must have the grid's shape")
     x, y, th, ez = _arrays(cones)
     step = _SHADOW_CHUNK if params.shadowing else max(1, x.size)
-    dist = None
+    reflectors = None
     if params.shadowing:
-        from ._kernel import block_distance
+        from ._shadow_kernel import reflector_cells
 
         assert evidence is not None
         evidence = np.ascontiguousarray(evidence, dtype=np.float32)
-        dist = block_distance(evidence, params.shadow_evidence)
+        reflectors = reflector_cells(evidence, params.shadow_evidence)
     total = 0
     for a in range(0, x.size, step):
         b = min(x.size, a + step)
         part = Cones(x[a:b], y[a:b], th[a:b], ez[a:b])
         if params.shadowing:
             assert evidence is not None
-            tab, nk = shadow_limits(evidence, grid, part, params, dist=dist)
+            tab, nk = shadow_limits(evidence, grid, part, params, reflectors=reflectors)
         else:
             tab = np.zeros((b - a, 1), dtype=np.float32)
             nk = np.ones(b - a, dtype=np.int64)
