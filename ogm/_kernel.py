@@ -491,7 +491,7 @@ def _band_run(
 def _occ_row(
     row: np.ndarray, iy: int, dy: float, nx: int, x0: float, res: float, ax: float,
     ct: float, st: float, u1x: float, u1y: float, u2x: float, u2y: float,
-    ez: np.ndarray, brows: np.ndarray, c: int, beta: float, h: float, inv2s2: float,
+    ez: np.ndarray, brows: np.ndarray, c: int, tanb: float, h: float, k2: np.float32,
     l_occ: float, l0: float, lmin: float, lmax: float, evidence: bool,
 ) -> int:  # fmt: skip
     """Occupied bands ``|r - z_k| < alpha / 2`` of one cone on one row (a few cells),
@@ -500,12 +500,10 @@ def _occ_row(
     are outside any cone with beta < pi/2) and ``exp``; band k only on its rows
     ``brows[c, k]``, on the (one or two) column runs where the band's annulus meets the
     wedge. ``evidence``: add the bare increment (no ``l0``, no clamping), for the shadow
-    evidence grid."""
+    evidence grid. ``tanb = tan(beta)``, ``k2 = 1 / (2 sigma^2)``."""
     kmax = ez.shape[1]
     n_row = 0
     zp = np.inf
-    tanb = math.tan(beta)
-    k2 = np.float32(inv2s2)
     for k in range(kmax):
         zk = ez[c, k]
         if not zk < np.inf:
@@ -636,6 +634,7 @@ def _row(
     brows: np.ndarray,
     c: int,
     free_row: bool,
+    band_row: bool,
     r_free: float,
     beta: float,
     tanb: float,
@@ -678,8 +677,10 @@ def _row(
                                 l_free, l0, lmin, lmax)  # fmt: skip
                     n_row += c1 - c0 + 1
     # pass 2: occupied bands
+    if not band_row:
+        return n_row
     n_row += _occ_row(row, iy, dy, nx, x0, res, ax, ct, st, u1x, u1y, u2x, u2y, ez, brows, c,
-                      beta, h, inv2s2, l_occ, l0, lmin, lmax, False)  # fmt: skip
+                      tanb, h, np.float32(inv2s2), l_occ, l0, lmin, lmax, False)  # fmt: skip
     return n_row
 
 
@@ -729,7 +730,7 @@ def apply_cones(
     n = cx.shape[0]
     # per-cone constants: cos/sin of the axis and of both wedge edges, radii, row ranges
     geo = np.empty((n, 10))
-    rows = np.empty((n, 4), dtype=np.int64)  # all rows, free-sector rows
+    rows = np.empty((n, 6), dtype=np.int64)  # all rows, free-sector rows, band rows
     brows = _band_rows(cy, ctheta, ez, beta, h, y0, res, ny)
     # the limits for the float32 loops (compiled assuming finite values): inf -> f32 max,
     # the same decisions since every r is smaller
@@ -757,6 +758,7 @@ def apply_cones(
             geo[c, 9] = lo_hi[c, 0]
         rows[c, 2], rows[c, 3] = _sector_rows(ay, th, beta, 0.0, geo[c, 8], y0, res, ny)
         rows[c, 0], rows[c, 1] = _with_bands(rows[c, 2], rows[c, 3], brows[c])
+        rows[c, 4], rows[c, 5] = _with_bands(1, 0, brows[c])
     # One parallel region over rows; each row applies every cone in order, so each cell
     # sees its updates in cone order whatever the thread count (bit-identical results).
     # Rows are visited in a scattered order (stride coprime to ny) to balance the static
@@ -772,10 +774,11 @@ def apply_cones(
             if iy < rows[c, 0] or iy > rows[c, 1]:
                 continue
             free_row = iy >= rows[c, 2] and iy <= rows[c, 3]
+            band_row = iy >= rows[c, 4] and iy <= rows[c, 5]
             acc += _row(
                 row, iy, yc - cy[c], nx, x0, res, cx[c], ctheta[c], geo[c, 0], geo[c, 1],
                 geo[c, 2], geo[c, 3], geo[c, 4], geo[c, 5], ez, brows, c,
-                free_row, geo[c, 8], beta, tanb, z_max, h, inv2s2,
+                free_row, band_row, geo[c, 8], beta, tanb, z_max, h, inv2s2,
                 l_occ, l_free, l0, lmin, lmax, shadow, lims[c], nk[c], geo[c, 9],
             )  # fmt: skip
         counts[iy] = acc
@@ -795,7 +798,8 @@ def occupied_evidence(
     rounding, which is fixed by the cone order)."""
     ny, nx = ev.shape
     h = 0.5 * alpha
-    inv2s2 = 1.0 / (2.0 * sigma * sigma)
+    tanb = math.tan(beta)
+    k2 = np.float32(1.0 / (2.0 * sigma * sigma))
     n = cx.shape[0]
     geo = np.empty((n, 6))
     rows = np.empty((n, 2), dtype=np.int64)
@@ -815,6 +819,5 @@ def occupied_evidence(
             if iy < rows[c, 0] or iy > rows[c, 1]:
                 continue
             _occ_row(row, iy, yc - cy[c], nx, x0, res, cx[c], geo[c, 4], geo[c, 5],
-                     geo[c, 0], geo[c, 1], geo[c, 2], geo[c, 3], ez, brows, c, beta, h,
-                     inv2s2,
-                     l_occ, 0.0, 0.0, 0.0, True)  # fmt: skip
+                     geo[c, 0], geo[c, 1], geo[c, 2], geo[c, 3], ez, brows, c, tanb, h,
+                     k2, l_occ, 0.0, 0.0, 0.0, True)  # fmt: skip
