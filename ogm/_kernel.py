@@ -9,8 +9,11 @@ cells of each band. Two passes per row:
    float32 (Cephes ``atanf`` of ``|v| / u`` in the beam frame, 512-bit vectors, the
    hardware reciprocal estimate with a Newton step for the division, fused multiply-adds),
    otherwise in float64 (Cephes ``atan``, written out so that it vectorises);
-2. the occupied bands ``|r - z_k| < alpha / 2`` (a few cells per row), scalar, with the
-   same ``atan2``/``exp`` formula as :func:`ogm.sensor_model.inverse_sensor_model`.
+2. the occupied bands ``|r - z_k| < alpha / 2`` (a few cells per row), one branch-free
+   loop per column run: which cells in float64 (the tests of the free pass), their
+   increment ``l_occ exp(-phi^2 / (2 sigma^2))`` of
+   :func:`ogm.sensor_model.inverse_sensor_model` in float32 (Cephes ``atanf``/``expf``,
+   ~1e-7 relative).
 
 Rows of one cone are independent (a cone updates each cell at most once), so they run in
 ``prange``; every row applies the cones in order. The result is bit-identical for any
@@ -432,7 +435,9 @@ def _gauss_f32(q: np.float32, k2: np.float32) -> np.float32:
     big = q > np.float32(_T3P8)
     mid = q > np.float32(_TAN_PI_8)
     one = np.float32(1.0)
-    xr = -one / q if big else ((q - one) / (q + one) if mid else q)
+    # every lane's value finite (``ninf``): the reciprocal of q only where q is large
+    qb = q if big else one
+    xr = -one / qb if big else ((q - one) / (q + one) if mid else q)
     y0 = np.float32(math.pi / 2) if big else (np.float32(math.pi / 4) if mid else np.float32(0.0))
     z = xr * xr
     a = y0 + (xr + (xr * z) * (_F3 + z * (_F2 + z * (_F1 + z * _F0))))
@@ -454,13 +459,14 @@ def _band_run(
     l_occ: float, l0: float, lmin: float, lmax: float, evidence: bool,
 ) -> int:  # fmt: skip
     """The cells of occupied band k among row[c0:c1+1]: ``|r - z_k| < h``, ``r > 0``,
-    ``u > 0`` and ``|v| <= u tan(beta)`` (``|phi| <= beta``) in the beam frame, and not in
-    the previous band (``|r - z_p| < h``; ``zp = inf`` for the first: bands are ascending,
-    so a cell of band k that lies in an earlier band lies in band k-1). Which cells,
-    float64 (the reference's rule); their increment ``l_occ exp(-phi^2 / (2 sigma^2))``
-    from :func:`_gauss_f32` (float32), the sum in float64. Branch-free: LLVM vectorises
-    the run. ``evidence``: the bare increment, no ``l0`` nor clamping. Returns the cells
-    updated."""
+    ``u > 0`` and ``|v| <= u tan(beta)`` in the beam frame (the free pass's wedge test,
+    :func:`_is_free`; the reference's ``|phi| <= beta`` up to rounding: a cell exactly on
+    the wedge's edge may differ), and not in the previous band (``|r - z_p| < h``; ``zp =
+    inf`` for the first: the ranges are ascending, which :func:`apply_cones` requires, so
+    a cell of band k that lies in an earlier band lies in band k-1). Which cells in
+    float64; their increment ``l_occ exp(-phi^2 / (2 sigma^2))`` from :func:`_gauss_f32`
+    (float32, ~1e-7 relative), the sum in float64. Branch-free: LLVM vectorises the run.
+    ``evidence``: the bare increment, no ``l0`` nor clamping. Returns the cells updated."""
     _simd_hints()  # type: ignore[call-arg]
     seg = row[c0 : c1 + 1]
     cnt = 0
@@ -494,13 +500,12 @@ def _occ_row(
     ez: np.ndarray, brows: np.ndarray, c: int, tanb: float, h: float, k2: np.float32,
     l_occ: float, l0: float, lmin: float, lmax: float, evidence: bool,
 ) -> int:  # fmt: skip
-    """Occupied bands ``|r - z_k| < alpha / 2`` of one cone on one row (a few cells),
-    float64 with the reference's formula (:func:`_band_run`): ``|phi|`` as
-    ``atan(|v| / u)`` in the beam frame (Cephes ``atan``, ~1e-16; cells with ``u <= 0``
-    are outside any cone with beta < pi/2) and ``exp``; band k only on its rows
-    ``brows[c, k]``, on the (one or two) column runs where the band's annulus meets the
-    wedge. ``evidence``: add the bare increment (no ``l0``, no clamping), for the shadow
-    evidence grid. ``tanb = tan(beta)``, ``k2 = 1 / (2 sigma^2)``."""
+    """Occupied bands ``|r - z_k| < alpha / 2`` of one cone on one row (a few cells):
+    band k only on its rows ``brows[c, k]``, on the (one or two) column runs where the
+    band's annulus meets the wedge, each by :func:`_band_run` (cells with ``u <= 0`` are
+    outside any cone with beta < pi/2). ``evidence``: add the bare increment (no ``l0``,
+    no clamping), for the shadow evidence grid. ``tanb = tan(beta)``, ``k2 = 1 / (2
+    sigma^2)``."""
     kmax = ez.shape[1]
     n_row = 0
     zp = np.inf

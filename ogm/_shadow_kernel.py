@@ -32,7 +32,9 @@ __all__ = ["reflector_cells", "shadow_limits", "TILE"]
 
 #: Side (cells) of the tiles that bucket the boundary reflector cells.
 TILE = 16
-#: Half the apex neighbourhood (cells) whose reflector cells are projected for every cone.
+#: Half the apex neighbourhood (cells) whose reflector cells, interior ones too, are
+#: projected for every cone: a ray's first sample is one cell out (``s = res``), so it lies
+#: in the apex's cell or a neighbour; 2 leaves a cell of margin.
 _NEAR = 2
 
 
@@ -142,6 +144,7 @@ def _bins_of_cells(
         a = a if u > 0.0 else math.pi - a
         phi = a if w >= 0.0 else -a
         xs = rho / d
+        # + 1e-12 rad: rounding, and the drift of the rotated bin directions (~nk 1e-16)
         half = xs * (1.0 + 0.2 * xs * xs) + 1e-12
         b_lo[q] = np.ceil((phi - half + b0) * idphi - 1.0)
         b_hi[q] = np.floor((phi + half + b0) * idphi - 1.0)

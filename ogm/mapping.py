@@ -219,6 +219,9 @@ def apply_cones_to_grid(
         raise MappingInputError("log_odds must be a float32 array of the grid's shape")
     if not log_odds.flags.c_contiguous:
         raise MappingInputError("log_odds must be C-contiguous")
+    rg = np.asarray(cones.ranges, dtype=np.float64)
+    if rg.shape[1] > 1 and not np.all((rg[:, 1:] >= rg[:, :-1]) | np.isposinf(rg[:, 1:])):
+        raise MappingInputError("each cone's echo ranges must be ascending (inf padding last)")
     if params.shadowing:
         if evidence is None:
             evidence = occupied_evidence(grid, cones, params)

@@ -97,7 +97,9 @@ def _near_boundary(p, origin, res, tol=1e-9):
     return min(abs(fx - round(fx)), abs(fy - round(fy))) * res < tol
 
 
-@pytest.mark.parametrize(("seed", "beta_deg"), [(0, 12.48), (1, 6.0), (2, 30.0), (3, 60.0)])
+@pytest.mark.parametrize(
+    ("seed", "beta_deg"), [(0, 12.48), (1, 6.0), (2, 30.0), (3, 60.0), (5, 85.0)]
+)
 def test_limits_match_a_brute_force_march(seed, beta_deg):
     rng = np.random.default_rng(seed)
     grid = GridSpec((-0.1, -0.05), 0.004, (140, 170))
@@ -117,13 +119,44 @@ def test_limits_match_a_brute_force_march(seed, beta_deg):
         n_bins += k
         n_limited += int(np.isfinite(lim).sum())
         same = (got == np.float32(lim)) | (np.isinf(got) & np.isinf(lim))
+        step = 0.5 * grid.resolution
         for b in np.flatnonzero(~same):
             n_differ += 1
-            s = min(got[b], lim[b]) + h  # the earlier of the two hits
+            # the earlier of the two hits, as the exact sample j * step (the kernel's
+            # limit is float32)
+            s = min(round((v + h) / step) for v in (got[b], lim[b]) if v < np.inf) * step
             assert _near_boundary((ax + s * u[b, 0], ay + s * u[b, 1]), grid.origin,
                                   grid.resolution), (c, b, got[b], lim[b])  # fmt: skip
     assert n_limited > 0.2 * n_bins  # the evidence does limit a good part of the rays
     assert n_differ <= 0.01 * n_bins
+
+
+@pytest.mark.parametrize("k2", [0.5, 12.5, 200.0, 5e4])
+def test_gauss_f32_against_numpy(k2):
+    """The float32 occupied increment factor ``exp(-k2 atan(q)^2)`` (Cephes ``atanf`` with
+    its range reduction, ``expf`` clamped at -87) against NumPy in float64, over the three
+    ranges of the reduction and up to the clamp."""
+    from numba import njit
+
+    from ogm._kernel import _gauss_f32
+
+    @njit
+    def many(q, k):
+        out = np.empty(q.size, dtype=np.float32)
+        for i in range(q.size):
+            out[i] = _gauss_f32(q[i], k)
+        return out
+
+    q = np.concatenate([[0.0], np.geomspace(1e-6, 1e3, 4000)]).astype(np.float32)
+    got = many(q, np.float32(k2)).astype(np.float64)
+    want = np.exp(-k2 * np.arctan(q.astype(np.float64)) ** 2)
+    x = k2 * np.arctan(q.astype(np.float64)) ** 2
+    normal = x < 87.0
+    # float32: ~2e-7 from atanf and expf, and the rounding of the argument x (~6e-8 x)
+    tol = (2e-6 + 3e-7 * x) * want
+    assert np.all(np.abs(got - want)[normal] <= tol[normal])
+    assert np.all(got[~normal] <= 2e-38)  # clamped: ~exp(-87), nothing added can tell
+    assert got[0] == 1.0
 
 
 def test_reflector_cells_are_the_boundary_cells_by_tile():

@@ -243,3 +243,17 @@ def test_shadowing_false_is_design_7():
         grid, cones_list, l0=p.l0, lmin=p.clamp_min, lmax=p.clamp_max, **_model(p)
     )
     assert n == n_ref and np.abs(lo - ref).max() <= KERNEL_TOL
+
+
+def test_unsorted_echo_ranges_are_refused():
+    """The bands assume each cone's ranges ascending (a cell in an earlier band lies in
+    the previous one): a hand-made Cones with ranges out of order is an input error."""
+    from ogm.errors import MappingInputError
+
+    grid = GridSpec((0.0, 0.0), 0.004, (50, 50))
+    p = _params(math.radians(12.0))
+    bad = Cones(np.array([0.1]), np.array([0.1]), np.array([0.3]), np.array([[0.15, 0.08]]))
+    with pytest.raises(MappingInputError, match="ascending"):
+        apply_cones_to_grid(grid.zeros(p.l0), grid, bad, p)
+    ok = Cones(bad.x, bad.y, bad.theta, np.array([[0.08, np.inf]]))
+    assert apply_cones_to_grid(grid.zeros(p.l0), grid, ok, p) > 0
