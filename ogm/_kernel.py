@@ -470,12 +470,11 @@ def _band_run(
     _simd_hints()  # type: ignore[call-arg]
     seg = row[c0 : c1 + 1]
     cnt = 0
-    dy2 = dy * dy
     dyst = dy * st
     dyct = dy * ct
     for k in range(seg.shape[0]):
-        dx = x0 + (c0 + k + 0.5) * res - ax
-        r = math.sqrt(dx * dx + dy2)
+        dx = _dx(c0 + k, x0, res, ax)
+        r = _r(dx, dy)
         u = dx * ct + dyst
         w = dyct - dx * st
         aw = w if w >= 0.0 else -w

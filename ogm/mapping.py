@@ -136,11 +136,17 @@ SHADOW_RAYS_MAX = 512
 
 
 def _arrays(cones: Cones) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The cones as the kernels take them; every pass goes through here, so this is where
+    the echo ranges are checked ascending: the occupied bands rely on it (a cell of band k
+    that lies in an earlier band lies in band k-1)."""
+    rg = np.ascontiguousarray(cones.ranges, dtype=np.float64)
+    if rg.shape[1] > 1 and not np.all((rg[:, 1:] >= rg[:, :-1]) | np.isposinf(rg[:, 1:])):
+        raise MappingInputError("each cone's echo ranges must be ascending (inf padding last)")
     return (
         np.ascontiguousarray(cones.x, dtype=np.float64),
         np.ascontiguousarray(cones.y, dtype=np.float64),
         np.ascontiguousarray(cones.theta, dtype=np.float64),
-        np.ascontiguousarray(cones.ranges, dtype=np.float64),
+        rg,
     )
 
 
@@ -219,9 +225,6 @@ def apply_cones_to_grid(
         raise MappingInputError("log_odds must be a float32 array of the grid's shape")
     if not log_odds.flags.c_contiguous:
         raise MappingInputError("log_odds must be C-contiguous")
-    rg = np.asarray(cones.ranges, dtype=np.float64)
-    if rg.shape[1] > 1 and not np.all((rg[:, 1:] >= rg[:, :-1]) | np.isposinf(rg[:, 1:])):
-        raise MappingInputError("each cone's echo ranges must be ascending (inf padding last)")
     if params.shadowing:
         if evidence is None:
             evidence = occupied_evidence(grid, cones, params)
