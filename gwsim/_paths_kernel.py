@@ -309,17 +309,25 @@ def _grow_1(a, cap):
 
 
 @njit(cache=True)
-def _room(P_i, P_f, R_s, R_a, C_s, C_a, npth, nref, kref, ncr, kcr):
-    """Output arrays with room for one more path, kref reflectors and kcr crossings."""
+def _room_paths(P_i, P_f, C_s, C_a, npth, ncr, kcr):
+    """Path and crossing arrays with room for one more path and kcr crossings (grown by
+    doubling)."""
     if npth == P_i.shape[0]:
         P_i = _grow_i(P_i, 2 * npth)
         P_f = _grow_f(P_f, 2 * npth)
-    if nref + kref > R_s.shape[0]:
-        R_s = _grow_1(R_s, 2 * (nref + kref))
-        R_a = _grow_1(R_a, 2 * (nref + kref))
     if ncr + kcr > C_s.shape[0]:
         C_s = _grow_1(C_s, 2 * (ncr + kcr))
         C_a = _grow_1(C_a, 2 * (ncr + kcr))
+    return P_i, P_f, C_s, C_a
+
+
+@njit(cache=True)
+def _room(P_i, P_f, R_s, R_a, C_s, C_a, npth, nref, kref, ncr, kcr):
+    """Output arrays with room for one more path, kref reflectors and kcr crossings."""
+    P_i, P_f, C_s, C_a = _room_paths(P_i, P_f, C_s, C_a, npth, ncr, kcr)
+    if nref + kref > R_s.shape[0]:
+        R_s = _grow_1(R_s, 2 * (nref + kref))
+        R_a = _grow_1(R_a, 2 * (nref + kref))
     return P_i, P_f, R_s, R_a, C_s, C_a
 
 

@@ -79,11 +79,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._paths_kernel import (
     _blocked,
-    _grow_1,
-    _grow_f,
-    _grow_i,
     _leg_crossings,
     _on_wetted_side,
+    _room_paths,
 )
 
 __all__ = [
@@ -348,12 +346,7 @@ def trace_conversions(seg, weld, src, rec, max_length, a):
                 ls = l1 + l2 * a * c_t1 / c_i1 + l3 * c_t1 * c_i2 / (c_i1 * c_t2)
                 nc = _leg_crossings(seg, weld, sx, sy, px, py, -1, ia, c_seg, c_ang, 0)
                 nc = _leg_crossings(seg, weld, qx, qy, rx, ry, ib, -1, c_seg, c_ang, nc)
-                if npth == P_i.shape[0]:
-                    P_i = _grow_i(P_i, 2 * npth)
-                    P_f = _grow_f(P_f, 2 * npth)
-                if ncr + nc > C_s.shape[0]:
-                    C_s = _grow_1(C_s, 2 * (ncr + nc))
-                    C_a = _grow_1(C_a, 2 * (ncr + nc))
+                P_i, P_f, C_s, C_a = _room_paths(P_i, P_f, C_s, C_a, npth, ncr, nc)
                 P_i[npth, 0] = r
                 P_i[npth, 1] = ia
                 P_i[npth, 2] = ib
