@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from gwcore.errors import GwogmError, InputError
+
 __all__ = ["EvalInputError", "DatasetMismatchError", "BaselineFormatError", "RegressionError"]
 
 
-class EvalInputError(ValueError):
+class EvalInputError(InputError):
     """Bad input to scoring, baselines or studies; names the file or option."""
 
 
@@ -17,5 +19,5 @@ class BaselineFormatError(EvalInputError):
     """A baseline file is not a ``gwogm.baseline`` or names an unknown metric."""
 
 
-class RegressionError(AssertionError):
+class RegressionError(GwogmError, AssertionError):
     """Raised by :func:`eval.testing.assert_no_regression`; lists each regressed metric."""

@@ -304,3 +304,25 @@ def read_json(path: str | os.PathLike[str], *, what: str = "JSON") -> Any:
         return json.loads(p.read_text(encoding="utf-8"))
     except json.JSONDecodeError as e:
         raise EvalInputError(f"{p}: not valid JSON ({e.msg} at line {e.lineno})") from None
+
+
+def headline(scores: dict[str, Any]) -> str:
+    """A few lines with the numbers people look at first (mm, fractions)."""
+
+    def f(v: Any, fmt: str) -> str:
+        return "n/a" if v is None else format(v, fmt)
+
+    r, m = scores["range"], scores["map"]
+    pf = m.get("per_feature", {})
+    feats = ", ".join(f"{k} {f(v, '.2f')}" for k, v in pf.items() if v is not None)
+    return "\n".join(
+        [
+            f"range: n {r['n']}, sigma {f(r['sigma_mm'], '.2f')} mm (paper: < 1.7 mm), "
+            f"bias {f(r['bias_mm'], '+.2f')} mm, p95 {f(r['p95_mm'], '.2f')} mm, "
+            f"outliers {f(r['outlier_rate'], '.1%')}, misses {f(r['miss_rate'], '.1%')}",
+            f"map:   F1 {f(m['f1'], '.3f')} (precision {f(m['precision'], '.3f')}, "
+            f"recall {f(m['recall'], '.3f')}), coverage {f(m['coverage'], '.3f')}, "
+            f"Chamfer {f(m['chamfer_mm'], '.2f')} mm, HD95 {f(m['hausdorff95_mm'], '.1f')} mm",
+            f"recall per feature: {feats or 'n/a'}",
+        ]
+    )

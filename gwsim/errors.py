@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from gwcore.errors import GwogmError, InputError
+
 __all__ = ["SimulationInputError", "DatasetWriteError"]
 
 
-class SimulationInputError(ValueError):
+class SimulationInputError(InputError):
     """Bad input to the simulator (a dataset to resume that does not match, bad options)."""
 
 
-class DatasetWriteError(OSError):
+class DatasetWriteError(GwogmError, OSError):
     """The dataset could not be written (disk, permissions)."""

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-__all__ = ["DatasetFormatError", "MappingInputError"]
+from gwcore.errors import DatasetFormatError, InputError, MapFormatError
+
+__all__ = ["DatasetFormatError", "MapFormatError", "MappingInputError"]
 
 
-class DatasetFormatError(ValueError):
-    """A file is not a gwogm dataset (or a map) or lacks a required part; names what."""
-
-
-class MappingInputError(ValueError):
+class MappingInputError(InputError):
     """A mapping parameter is out of range; names the parameter."""

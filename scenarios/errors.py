@@ -6,10 +6,12 @@ one line and exit 2 (DESIGN section 9).
 
 from __future__ import annotations
 
+from gwcore.errors import InputError
+
 __all__ = ["ScenarioError", "ScenarioWarning", "UnknownScenarioError"]
 
 
-class ScenarioError(ValueError):
+class ScenarioError(InputError):
     """A scenario file or override is invalid.
 
     Parameters

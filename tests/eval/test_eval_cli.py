@@ -11,8 +11,8 @@ import shutil
 
 import pytest
 
-from eval.cli import main
 from eval.scores import HISTOGRAM_KEYS, MAP_KEYS, RANGE_KEYS
+from gwogm.cli import main
 
 pytestmark = pytest.mark.slow
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import h5py
 import pytest
 
-from eval.cli import main
+from gwogm.cli import main
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "gwsim"))
 from simcases import RECT_TOML  # noqa: E402

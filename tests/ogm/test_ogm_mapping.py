@@ -10,7 +10,7 @@ import pytest
 import synth
 
 import ogm
-from eval.cli import main
+from gwogm.cli import main
 from ogm.echoes import EchoTable
 from ogm.grid import GridSpec
 

@@ -1,5 +1,5 @@
 """``gwogm scenarios``, ``gwogm scenario show`` and ``gwogm scenario export`` through
-:func:`eval.cli.main`: exit codes, one-line errors, and no file left behind."""
+:func:`gwogm.cli.main`: exit codes, one-line errors, and no file left behind."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import trimesh
 from scenario_helpers import base_doc
 
 import scenarios
-from eval.cli import main
+from gwogm.cli import main
 
 
 def _one_error_line(err: str, *needles: str) -> None:

@@ -13,7 +13,7 @@ import trimesh
 from shapely.geometry import Polygon
 
 import scenarios
-from eval.cli import main
+from gwogm.cli import main
 from scenarios._loader import TABLES
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "scenarios.md"

@@ -1,8 +1,9 @@
 """The ``gwogm`` command line: thin glue over scenarios, gwsim, ogm and eval.
 
 Each command group lives in its own module with a ``register(subparsers)`` function;
-heavy imports happen inside the command handlers. Exit codes (DESIGN section 9):
-0 success, 1 a ``--baseline`` check failed, 2 bad input (one line on stderr).
+heavy imports happen inside the command handlers. Exit codes (docs/design.md): 0 success,
+1 a ``--baseline`` check failed (and nothing else), 2 bad input (one line on stderr),
+3 an internal error (one line), 130 interrupted.
 """
 
 from __future__ import annotations
@@ -12,19 +13,30 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-__all__ = ["main", "EXIT_OK", "EXIT_REGRESSION", "EXIT_BAD_INPUT"]
+from gwcore.errors import InputError
+
+__all__ = [
+    "main",
+    "EXIT_OK",
+    "EXIT_REGRESSION",
+    "EXIT_BAD_INPUT",
+    "EXIT_INTERNAL",
+    "EXIT_INTERRUPTED",
+]
 
 EXIT_OK = 0
 EXIT_REGRESSION = 1
 EXIT_BAD_INPUT = 2
+EXIT_INTERNAL = 3
+EXIT_INTERRUPTED = 130
 
 _GROUPS = (
-    "eval.cli._scenario_cmds",
-    "eval.cli._simulate_cmds",
-    "eval.cli._map_cmds",
-    "eval.cli._score_cmds",
-    "eval.cli._run_cmds",
-    "eval.cli._validate_cmds",
+    "gwogm.scenario_cmds",
+    "gwogm.simulate_cmds",
+    "gwogm.map_cmds",
+    "gwogm.score_cmds",
+    "gwogm.run_cmds",
+    "gwogm.validate_cmds",
 )
 
 
@@ -34,22 +46,6 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
         sys.stderr.write(f"gwogm: error: {message}\n")
         raise SystemExit(EXIT_BAD_INPUT)
-
-
-def _input_errors() -> tuple[type[BaseException], ...]:
-    from gwsim.errors import SimulationInputError
-    from ogm.errors import DatasetFormatError, MappingInputError
-    from scenarios.errors import ScenarioError
-
-    from ..errors import EvalInputError
-
-    return (
-        ScenarioError,
-        SimulationInputError,
-        DatasetFormatError,
-        MappingInputError,
-        EvalInputError,
-    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -86,7 +82,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except _input_errors() as e:
+    except InputError as e:
         sys.stderr.write(f"gwogm: error: {e}\n")
         return EXIT_BAD_INPUT
     except FileNotFoundError as e:
@@ -94,7 +90,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         sys.stderr.write("gwogm: interrupted\n")
-        return 130
+        return EXIT_INTERRUPTED
+    except Exception as e:  # a bug, not bad input: never exit 1, the regression code
+        sys.stderr.write(f"gwogm: internal error: {type(e).__name__}: {e}\n")
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import argparse
 
-from ._scenario_cmds import add_set_option, overrides_from
+from .scenario_cmds import add_set_option, overrides_from
 
 __all__ = ["register"]
 
 
 def _workers(args: argparse.Namespace) -> int | None:
-    from ..errors import EvalInputError
+    from eval.errors import EvalInputError
 
     if args.workers is not None and args.workers < 1:
         raise EvalInputError(f"--workers must be at least 1 (got {args.workers})")
@@ -18,9 +18,9 @@ def _workers(args: argparse.Namespace) -> int | None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..errors import EvalInputError
-    from ..run import run
-    from ._score_cmds import headline
+    from eval.errors import EvalInputError
+    from eval.run import run
+    from eval.scores import headline
 
     if args.seed < 0:
         raise EvalInputError(f"--seed must be a non-negative integer (got {args.seed})")
@@ -38,7 +38,7 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _study(args: argparse.Namespace) -> int:
-    from ..study import axes_from_cli, study
+    from eval.study import axes_from_cli, study
 
     axes = axes_from_cli(
         arrangements=args.arrangements, snr_db=args.snr_db, step=args.step, vary=args.vary

@@ -1,7 +1,7 @@
 """``gwogm scenarios`` and ``gwogm scenario show|export``.
 
 Every error is a :class:`~scenarios.errors.ScenarioError`, which the dispatcher in
-``eval.cli`` prints as one line with exit code 2; ``export`` writes no file on error.
+``gwogm`` prints as one line with exit code 2; ``export`` writes no file on error.
 """
 
 from __future__ import annotations

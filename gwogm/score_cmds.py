@@ -4,43 +4,20 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Any
 
-__all__ = ["register", "headline"]
-
-
-def headline(scores: dict[str, Any]) -> str:
-    """A few lines with the numbers people look at first (mm, fractions)."""
-
-    def f(v: Any, fmt: str) -> str:
-        return "n/a" if v is None else format(v, fmt)
-
-    r, m = scores["range"], scores["map"]
-    pf = m.get("per_feature", {})
-    feats = ", ".join(f"{k} {f(v, '.2f')}" for k, v in pf.items() if v is not None)
-    return "\n".join(
-        [
-            f"range: n {r['n']}, sigma {f(r['sigma_mm'], '.2f')} mm (paper: < 1.7 mm), "
-            f"bias {f(r['bias_mm'], '+.2f')} mm, p95 {f(r['p95_mm'], '.2f')} mm, "
-            f"outliers {f(r['outlier_rate'], '.1%')}, misses {f(r['miss_rate'], '.1%')}",
-            f"map:   F1 {f(m['f1'], '.3f')} (precision {f(m['precision'], '.3f')}, "
-            f"recall {f(m['recall'], '.3f')}), coverage {f(m['coverage'], '.3f')}, "
-            f"Chamfer {f(m['chamfer_mm'], '.2f')} mm, HD95 {f(m['hausdorff95_mm'], '.1f')} mm",
-            f"recall per feature: {feats or 'n/a'}",
-        ]
-    )
+__all__ = ["register"]
 
 
 def _score(args: argparse.Namespace) -> int:
-    from ..baseline import check, format_regressions, read_baseline
-    from ..scores import score_file, write_json
+    from eval.baseline import check, format_regressions, read_baseline
+    from eval.scores import headline, score_file, write_json
 
     baseline = read_baseline(args.baseline) if args.baseline else None
     scored = score_file(args.map, dataset=args.dataset)
     if args.json:
         write_json(scored.scores, args.json)
     if args.plots:
-        from ..plots import write_plots
+        from eval.plots import write_plots
 
         write_plots(scored, args.plots)
     print(headline(scored.scores))
@@ -57,8 +34,8 @@ def _score(args: argparse.Namespace) -> int:
 
 
 def _baseline_write(args: argparse.Namespace) -> int:
-    from ..baseline import parse_tolerance, write_baseline
-    from ..scores import read_json
+    from eval.baseline import parse_tolerance, write_baseline
+    from eval.scores import read_json
 
     tolerances = {}
     for t in args.tolerance:
@@ -66,7 +43,7 @@ def _baseline_write(args: argparse.Namespace) -> int:
         tolerances[name] = (value, rel)
     scores = read_json(args.scores, what="scores")
     if not isinstance(scores, dict) or "range" not in scores or "map" not in scores:
-        from ..errors import EvalInputError
+        from eval.errors import EvalInputError
 
         raise EvalInputError(f"{args.scores}: not a gwogm scores file (no 'range'/'map')")
     p = write_baseline(scores, args.output, tolerances=tolerances)
