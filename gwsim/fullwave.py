@@ -701,8 +701,8 @@ def simulate_fullwave_dataset(
     content = DatasetContent(
         attrs=attrs,
         time=ray.time,
-        poses=ray.poses,
-        arrangements=ray.arrangements,
+        pose=ray.poses,
+        arrangement=ray.arrangements,
         receiver_offset=ray.receivers,
         generator_offset=ray.generator,
         excitation=ray.synth.excitation,

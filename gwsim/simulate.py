@@ -289,14 +289,14 @@ def simulate_dataset(
     content = DatasetContent(
         attrs=sim.file_attrs(seed),
         time=sim.time,
-        poses=sim.poses,
-        arrangements=sim.arrangements,
+        pose=sim.poses,
+        arrangement=sim.arrangements,
         receiver_offset=sim.receivers,
         generator_offset=sim.generator,
         excitation=sim.synth.excitation,
         reference=sim.synth.reference,
         reflectors=reflector_columns(refl),
-        true_poses=sim.true_poses,
+        truth_pose=sim.true_poses,
     )
     writer = DatasetWriter.open(out, content, resume=resume)
     try:

@@ -1,30 +1,32 @@
-"""The map file (DESIGN 7): ``gwogm.map`` version 1, HDF5.
+"""The map file as ogm sees it: an :class:`OccupancyMap` (grid, echo table, parameters).
 
-Root attributes ``format``, ``format_version``, ``source_dataset``, ``source_sha256``
-and every mapping parameter (prefixed ``param_``; the ``params`` dict round-trips);
-``log_odds`` (y, x) float32 with attributes ``origin`` (m, lower-left corner of cell
-(0, 0)) and ``resolution`` (m); group ``echoes``: one 1-D dataset per column of
-:class:`ogm.echoes.EchoTable`.
+The format itself (layout, validation, atomic writing) belongs to the floor,
+:mod:`gwcore.map_file`; this module converts between its arrays and ogm's objects, and
+checks the recorded mapping parameters against :class:`ogm.MappingParams`.
 """
 
 from __future__ import annotations
 
 import os
-import tempfile
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from .echoes import ECHO_COLUMNS, EchoTable
-from .errors import DatasetFormatError
+from gwcore.map_file import (
+    MAP_FORMAT,
+    MAP_FORMAT_VERSION,
+    MapContent,
+    read_map_content,
+    write_map_content,
+)
+
+from .echoes import EchoTable
+from .errors import MapFormatError, MappingInputError
 from .grid import GridSpec, probability
+from .params import check_parameter_types
 
 __all__ = ["OccupancyMap", "write_map", "read_map", "MAP_FORMAT", "MAP_FORMAT_VERSION"]
-
-MAP_FORMAT = "gwogm.map"
-MAP_FORMAT_VERSION = 1
-_PREFIX = "param_"
 
 
 @dataclass(frozen=True)
@@ -59,90 +61,42 @@ class OccupancyMap:
 
 def write_map(m: OccupancyMap, path: str | os.PathLike[str]) -> None:
     """Write a map file atomically (temporary file in the same folder, then rename)."""
-    import h5py
-
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".h5", dir=folder)
-    os.close(fd)
-    try:
-        with h5py.File(tmp, "w") as f:
-            f.attrs["format"] = MAP_FORMAT
-            f.attrs["format_version"] = MAP_FORMAT_VERSION
-            f.attrs["source_dataset"] = m.source_dataset
-            f.attrs["source_sha256"] = m.source_sha256
-            for k, v in m.params.items():
-                f.attrs[_PREFIX + k] = v
-            d = f.create_dataset(
-                "log_odds", data=m.log_odds.astype(np.float32), compression="gzip",
-                compression_opts=4, shuffle=True,
-            )  # fmt: skip
-            d.attrs["origin"] = np.asarray(m.grid.origin, dtype=np.float64)
-            d.attrs["resolution"] = m.grid.resolution
-            g = f.create_group("echoes")
-            for k, v in m.echoes.columns().items():
-                g[k] = v
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_map_content(
+        MapContent(
+            log_odds=m.log_odds,
+            origin=m.grid.origin,
+            resolution=m.grid.resolution,
+            echoes=m.echoes.columns(),
+            params=m.params,
+            source_dataset=m.source_dataset,
+            source_sha256=m.source_sha256,
+        ),
+        path,
+    )
 
 
 def read_map(path: str | os.PathLike[str]) -> OccupancyMap:
-    """Read a map file; a foreign or incomplete file raises DatasetFormatError."""
-    import h5py
+    """Read and validate a map file (:func:`gwcore.map_file.read_map_content`, then the
+    recorded mapping parameters' types).
 
+    Raises
+    ------
+    FileNotFoundError, MapFormatError (a DatasetFormatError), one line naming the field.
+    """
     p = os.fspath(path)
-    if not os.path.exists(p):
-        raise FileNotFoundError(2, "No such file", p)
+    c = read_map_content(p)
     try:
-        f = h5py.File(p, "r")
-    except OSError as e:
-        raise DatasetFormatError(f"{p}: not an HDF5 file ({e})") from None
-    with f:
-        fmt = f.attrs.get("format")
-        fmt = fmt.decode() if isinstance(fmt, bytes) else fmt
-        if fmt != MAP_FORMAT:
-            raise DatasetFormatError(f"{p}: not a gwogm map (format {fmt!r}; expected 'gwogm.map')")
-        ver = f.attrs.get("format_version")
-        if ver is None or int(ver) != MAP_FORMAT_VERSION:
-            raise DatasetFormatError(f"{p}: map format_version {ver!r}; expected 1")
-        for name in ("log_odds", "echoes"):
-            if name not in f:
-                raise DatasetFormatError(f"{p}: missing {name!r}")
-        d = f["log_odds"]
-        for a in ("origin", "resolution"):
-            if a not in d.attrs:
-                raise DatasetFormatError(f"{p}: 'log_odds' lacks attribute {a!r}")
-        lo = np.asarray(d[()], dtype=np.float32)
-        origin = tuple(float(v) for v in d.attrs["origin"])
-        grid = GridSpec((origin[0], origin[1]), float(d.attrs["resolution"]), lo.shape)
-        g = f["echoes"]
-        missing = [c for c in ECHO_COLUMNS if c not in g]
-        if missing:
-            raise DatasetFormatError(f"{p}: echo table lacks columns {missing}")
-        echoes = EchoTable.from_columns({c: g[c][()] for c in ECHO_COLUMNS})
-        params: dict[str, Any] = {}
-        for k, v in f.attrs.items():
-            if k.startswith(_PREFIX):
-                if isinstance(v, bytes):
-                    v = v.decode()
-                elif isinstance(v, np.ndarray):
-                    v = tuple(v.tolist())
-                elif isinstance(v, np.generic):
-                    v = v.item()
-                params[k[len(_PREFIX) :]] = v
-
-        def s(name: str) -> str:
-            v = f.attrs.get(name, "")
-            return v.decode() if isinstance(v, bytes) else str(v)
-
-        return OccupancyMap(
-            log_odds=lo,
-            grid=grid,
-            echoes=echoes,
-            params=params,
-            source_dataset=s("source_dataset"),
-            source_sha256=s("source_sha256"),
-        )
+        check_parameter_types(c.params, p)
+    except MappingInputError as e:
+        raise MapFormatError(str(e)) from None
+    updates = c.params.get("cell_updates", 0)
+    if isinstance(updates, bool) or not isinstance(updates, int):
+        raise MapFormatError(f"{p}: parameter 'cell_updates' = {updates!r}: must be an int")
+    return OccupancyMap(
+        log_odds=c.log_odds,
+        grid=GridSpec(c.origin, c.resolution, c.log_odds.shape),
+        echoes=EchoTable.from_columns(c.echoes),
+        params=c.params,
+        source_dataset=c.source_dataset,
+        source_sha256=c.source_sha256,
+    )

@@ -18,6 +18,7 @@ import pytest
 from simcases import rectangle
 
 import scenarios
+from gwcore.errors import OutputError
 from gwsim.dataset import part_path
 from gwsim.errors import SimulationInputError
 from gwsim.simulate import simulate_dataset
@@ -121,7 +122,7 @@ def test_same_bits_any_workers_with_near_field_direct_coupling(tmp_path: Path) -
 
 
 def test_failed_run_leaves_no_output(tmp_path: Path) -> None:
-    with pytest.raises(SimulationInputError):
+    with pytest.raises(OutputError):
         simulate_dataset(_line(3), tmp_path / "missing" / "d.h5", progress=False)
     with pytest.raises(SimulationInputError):
         simulate_dataset(_line(3), tmp_path / "d.h5", workers=0, progress=False)
@@ -191,7 +192,7 @@ def test_resume_refuses_a_different_run(tmp_path: Path) -> None:
     with h5py.File(part_path(out), "r+") as f:
         f.attrs["_poses_done"] = np.int64(1)
         f.attrs["_arrival_rows"] = np.int64(0)
-    with pytest.raises(SimulationInputError, match="seed"):
+    with pytest.raises(OutputError, match="seed"):
         simulate_dataset(s, out, seed=2, workers=1, resume=True, progress=False)
 
 

@@ -1,0 +1,206 @@
+"""The ``gwogm.map`` file format (version 1, HDF5): schema, writer, reader, validator.
+
+Layout (docs/design.md, "Map file"):
+
+- root attributes ``format`` = ``"gwogm.map"``, ``format_version`` = 1 (an integer),
+  ``source_dataset`` (path) and ``source_sha256`` (of the dataset file), and every
+  mapping parameter prefixed ``param_`` (the parameters round-trip);
+- ``log_odds`` (ny, nx) float32, row 0 at the bottom, with attributes ``origin`` (2,)
+  float64 m (world position of the lower-left corner of cell (0, 0)) and
+  ``resolution`` float64 m;
+- group ``echoes``: one 1-D dataset per column of :data:`ECHO_COLUMNS`, all of one
+  length.
+
+The floor knows the arrays, not what ogm makes of them: :mod:`ogm.mapfile` turns a
+:class:`MapContent` into an ``OccupancyMap`` (grid, echo table) and back.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .atomic import atomic_path
+from .errors import MapFormatError
+from .h5 import open_checked, plain, real_scalar, text_attr
+
+__all__ = [
+    "MAP_FORMAT",
+    "MAP_FORMAT_VERSION",
+    "ECHO_COLUMNS",
+    "PARAM_PREFIX",
+    "MapContent",
+    "write_map_content",
+    "read_map_content",
+]
+
+MAP_FORMAT = "gwogm.map"
+MAP_FORMAT_VERSION = 1
+#: Prefix of the root attributes that hold mapping parameters.
+PARAM_PREFIX = "param_"
+#: Columns of the echo table, in file order, with their dtypes (docs/mapping.md).
+ECHO_COLUMNS: dict[str, Any] = {
+    "pose": np.int32,
+    "arrangement": np.int32,
+    "direction": np.int8,
+    "range": np.float64,
+    "amplitude": np.float64,
+    "t1": np.float64,
+    "t2": np.float64,
+    "snr_db": np.float64,
+    "x": np.float64,
+    "y": np.float64,
+    "theta": np.float64,
+}
+
+
+@dataclass(frozen=True)
+class MapContent:
+    """Everything a map file holds, as arrays.
+
+    Attributes
+    ----------
+    log_odds : (ny, nx) float32
+    origin : (x0, y0) m, lower-left corner of cell (0, 0)
+    resolution : m, cell size
+    echoes : column -> 1-D array (:data:`ECHO_COLUMNS`)
+    params : mapping parameters (name -> value), without the prefix
+    source_dataset : path of the dataset the map was made from
+    source_sha256 : SHA-256 of that file
+    """
+
+    log_odds: np.ndarray
+    origin: tuple[float, float]
+    resolution: float
+    echoes: dict[str, np.ndarray]
+    params: dict[str, Any]
+    source_dataset: str
+    source_sha256: str
+
+
+def write_map_content(m: MapContent, path: str | os.PathLike[str]) -> None:
+    """Write a map file atomically (a temporary file in the same folder, then rename)."""
+    import h5py
+
+    with atomic_path(path, suffix=".h5") as tmp, h5py.File(tmp, "w") as f:
+        f.attrs["format"] = MAP_FORMAT
+        f.attrs["format_version"] = MAP_FORMAT_VERSION
+        f.attrs["source_dataset"] = m.source_dataset
+        f.attrs["source_sha256"] = m.source_sha256
+        for k, v in m.params.items():
+            f.attrs[PARAM_PREFIX + k] = v
+        d = f.create_dataset(
+            "log_odds", data=m.log_odds.astype(np.float32), compression="gzip",
+            compression_opts=4, shuffle=True,
+        )  # fmt: skip
+        d.attrs["origin"] = np.asarray(m.origin, dtype=np.float64)
+        d.attrs["resolution"] = m.resolution
+        g = f.create_group("echoes")
+        for k, v in m.echoes.items():
+            g[k] = v
+
+
+def _origin(d: Any, p: str) -> tuple[float, float]:
+    raw = d.attrs["origin"]
+    a = np.asarray(raw)
+    if a.dtype.kind not in "fiu" or a.shape != (2,):
+        what = "a string" if a.dtype.kind in "SOU" else f"dtype {a.dtype}, shape {a.shape}"
+        raise MapFormatError(
+            f"{p}: 'log_odds' attribute 'origin' must be 2 numbers (m), got {what}"
+        )
+    if not np.all(np.isfinite(a)):
+        raise MapFormatError(f"{p}: 'log_odds' attribute 'origin' is not finite: {a.tolist()}")
+    return float(a[0]), float(a[1])
+
+
+def _log_odds(f: Any, p: str) -> tuple[np.ndarray, tuple[float, float], float]:
+    import h5py
+
+    if "log_odds" not in f or not isinstance(f["log_odds"], h5py.Dataset):
+        raise MapFormatError(f"{p}: missing 'log_odds'")
+    d = f["log_odds"]
+    if d.dtype.kind != "f" or d.ndim != 2 or min(d.shape) < 1:
+        raise MapFormatError(
+            f"{p}: 'log_odds' must be a 2-D real grid, got dtype {d.dtype}, shape {d.shape}"
+        )
+    for a in ("origin", "resolution"):
+        if a not in d.attrs:
+            raise MapFormatError(f"{p}: 'log_odds' lacks attribute {a!r}")
+    origin = _origin(d, p)
+    res = real_scalar(
+        d.attrs, "resolution", f"{p}: 'log_odds'", error=MapFormatError, low=0.0,
+        low_open=True, unit="m",
+    )  # fmt: skip
+    try:
+        lo = np.asarray(d[()], dtype=np.float32)
+    except OSError as e:
+        raise MapFormatError(f"{p}: 'log_odds' cannot be read ({e})") from None
+    if not np.all(np.isfinite(lo)):
+        bad = int(np.count_nonzero(~np.isfinite(lo)))
+        raise MapFormatError(f"{p}: 'log_odds' holds {bad} NaN or Inf cell(s)")
+    return lo, origin, res
+
+
+def _echoes(f: Any, p: str) -> dict[str, np.ndarray]:
+    import h5py
+
+    if "echoes" not in f or not isinstance(f["echoes"], h5py.Group):
+        raise MapFormatError(f"{p}: missing 'echoes'")
+    g = f["echoes"]
+    missing = [c for c in ECHO_COLUMNS if c not in g]
+    if missing:
+        raise MapFormatError(f"{p}: echo table lacks columns {missing}")
+    cols: dict[str, np.ndarray] = {}
+    for name, dt in ECHO_COLUMNS.items():
+        d = g[name]
+        want = np.dtype(dt).kind
+        ok_kind = d.dtype.kind in ("iu" if want in "iu" else "fiu")
+        if not isinstance(d, h5py.Dataset) or d.ndim != 1 or not ok_kind:
+            got = f"dtype {d.dtype}, {d.ndim}-D" if isinstance(d, h5py.Dataset) else "a group"
+            kind = "integer" if want in "iu" else "real"
+            raise MapFormatError(f"{p}: echo column {name!r} must be a 1-D {kind} array, got {got}")
+        a = np.asarray(d[()])
+        if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
+            raise MapFormatError(f"{p}: echo column {name!r} holds NaN or Inf")
+        cols[name] = a.astype(dt, copy=False)
+    lengths = {len(a) for a in cols.values()}
+    if len(lengths) != 1:
+        raise MapFormatError(f"{p}: echo columns differ in length: {sorted(lengths)}")
+    return cols
+
+
+def _params(f: Any) -> dict[str, Any]:
+    params: dict[str, Any] = {}
+    for k, v in f.attrs.items():
+        if k.startswith(PARAM_PREFIX):
+            v = plain(v)
+            if isinstance(v, np.ndarray):
+                v = tuple(v.tolist())
+            params[k[len(PARAM_PREFIX) :]] = v
+    return params
+
+
+def read_map_content(path: str | os.PathLike[str]) -> MapContent:
+    """Read and validate a map file.
+
+    Raises
+    ------
+    FileNotFoundError : no such file
+    MapFormatError : not a ``gwogm.map`` of version 1, or a field is missing, of the
+        wrong type or shape, or not finite; one line naming the file and the field.
+    """
+    p = os.fspath(path)
+    with open_checked(p, MAP_FORMAT, MAP_FORMAT_VERSION, what="map", error=MapFormatError) as f:
+        lo, origin, res = _log_odds(f, p)
+        return MapContent(
+            log_odds=lo,
+            origin=origin,
+            resolution=res,
+            echoes=_echoes(f, p),
+            params=_params(f),
+            source_dataset=text_attr(f.attrs, "source_dataset"),
+            source_sha256=text_attr(f.attrs, "source_sha256"),
+        )

@@ -1,0 +1,8 @@
+"""The floor's tests write their datasets with the hand-written ``tests/ogm/synth.py``."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "ogm"))

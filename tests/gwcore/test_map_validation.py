@@ -1,0 +1,115 @@
+"""Broken map files: ``gwogm score`` exits 2 with one line naming the field.
+
+A valid map is made from a hand-written dataset (tests/ogm/synth.py); each case breaks
+one field of it as a user's tool might. The checks are the floor's
+(gwcore.map_file.read_map_content) and, for the recorded mapping parameters, ogm's
+(ogm.params.check_parameter_types).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import re
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+import pytest
+import synth
+
+import ogm
+from gwcore.errors import MapFormatError
+from gwogm.cli import main
+
+POSES = np.array([[0.3, 0.4, 0.0], [0.5, 0.4, 0.0]])
+
+
+def _set_root(name: str, value: Any) -> Callable[[h5py.File], None]:
+    def fn(f: h5py.File) -> None:
+        f.attrs[name] = value
+
+    return fn
+
+
+def _set_grid(name: str, value: Any) -> Callable[[h5py.File], None]:
+    def fn(f: h5py.File) -> None:
+        f["log_odds"].attrs[name] = value
+
+    return fn
+
+
+def _nan_cell(f: h5py.File) -> None:
+    a = f["log_odds"][()]
+    a[3, 4] = np.nan
+    f["log_odds"][...] = a
+
+
+def _column(name: str, data: Any) -> Callable[[h5py.File], None]:
+    def fn(f: h5py.File) -> None:
+        del f["echoes"][name]
+        f["echoes"][name] = data
+
+    return fn
+
+
+CASES: list[tuple[str, Callable[[h5py.File], None], str]] = [
+    ("version-text", _set_root("format_version", "1"), "format_version"),
+    ("version-1.5", _set_root("format_version", 1.5), "format_version"),
+    ("origin-shape", _set_grid("origin", np.zeros(3)), "origin"),
+    ("origin-nan", _set_grid("origin", np.array([np.nan, 0.0])), "origin"),
+    ("origin-text", _set_grid("origin", "0, 0"), "origin"),
+    ("resolution-text", _set_grid("resolution", "1 mm"), "resolution.*string"),
+    ("resolution-inf", _set_grid("resolution", np.inf), "resolution"),
+    ("resolution-zero", _set_grid("resolution", 0.0), "resolution"),
+    ("nan-log-odds", _nan_cell, "log_odds.*NaN"),
+    ("echo-column-text", _column("range", np.array(["a", "b"], dtype=object)), "'range'"),
+    ("echo-column-2d", _column("x", np.zeros((2, 2))), "'x'"),
+    ("echo-column-float-pose", _column("pose", np.zeros(1)), "'pose'"),
+    ("param-text", _set_root("param_threshold_db", "low"), "threshold_db"),
+    ("param-nan", _set_root("param_alpha", np.nan), "alpha"),
+    ("param-bool-float", _set_root("param_shadowing", 1.5), "shadowing"),
+    ("cell-updates-text", _set_root("param_cell_updates", "many"), "cell_updates"),
+]
+
+
+@pytest.fixture(scope="module")
+def made(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    d = tmp_path_factory.mktemp("map")
+    ds = synth.write_dataset(d / "d.h5", POSES)
+    ogm.map_file(ds, d / "m.h5")
+    return ds, d / "m.h5"
+
+
+@pytest.mark.parametrize(("name", "fn", "words"), CASES, ids=[c[0] for c in CASES])
+def test_score_refuses_with_one_line(made, tmp_path, capsys, name, fn, words):
+    ds, good = made
+    p = tmp_path / "bad.h5"
+    p.write_bytes(good.read_bytes())
+    with h5py.File(p, "a") as f:
+        fn(f)
+    before = hashlib.sha256(p.read_bytes()).hexdigest()
+    assert main(["score", str(p), "--dataset", str(ds), "--json", str(tmp_path / "s.json")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(p) in err, err
+    assert re.search(words, err), (words, err)
+    assert hashlib.sha256(p.read_bytes()).hexdigest() == before
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["bad.h5"]
+
+
+def test_the_good_map_reads(made):
+    m = ogm.read_map(made[1])
+    assert m.log_odds.shape == m.grid.shape and len(m.echoes) > 0
+
+
+def test_binary_and_foreign_files(tmp_path):
+    junk = tmp_path / "junk.h5"
+    junk.write_bytes(bytes(range(256)) * 64)
+    with pytest.raises(MapFormatError, match="not an HDF5 file"):
+        ogm.read_map(junk)
+    other = tmp_path / "other.h5"
+    with h5py.File(other, "w") as f:
+        f.attrs["format"] = "gwogm.dataset"
+    with pytest.raises(MapFormatError, match="not a gwogm map"):
+        ogm.read_map(other)
