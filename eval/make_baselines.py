@@ -28,8 +28,8 @@ def baseline_path(scenario_id: str) -> Path:
 
 def main(argv: Sequence[str] | None = None) -> int:
     from .baseline import write_baseline
-    from .cli._score_cmds import headline
     from .run import run
+    from .scores import headline
 
     ids = list(argv) if argv else list(BASELINE_IDS)
     for sid in ids:

@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from gwcore.frames import wrap_angle
+
 from .errors import EvalInputError
 
 __all__ = ["POSE_KEYS", "pose_drift"]
@@ -49,7 +51,7 @@ def pose_drift(true_pose: Any, pose: Any) -> dict[str, float]:
             f"truth/pose {t.shape} and pose {b.shape} must both be (n_poses, 3), n_poses >= 1"
         )
     d = np.hypot(b[:, 0] - t[:, 0], b[:, 1] - t[:, 1])
-    dh = np.angle(np.exp(1j * (b[-1, 2] - t[-1, 2])))
+    dh = wrap_angle(b[-1, 2] - t[-1, 2])
     return {
         "final_drift_m": float(d[-1]),
         "rms_drift_m": float(np.sqrt(np.mean(d**2))),

@@ -30,6 +30,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from gwcore.frames import beam_angles, sensor_to_world, wrap_angle
+
 from .defaults import DEFAULTS
 from .errors import EvalInputError
 from .truth import FEATURE_KINDS, TrueGeometry
@@ -85,15 +87,13 @@ def beams_from_poses(pose: Any, arrangement: Any, generator_offset: Any) -> Beam
     """
     pose = np.asarray(pose, dtype=float).reshape(-1, 3)
     arr = np.asarray(arrangement, dtype=float).reshape(-1)
-    gx, gy = np.asarray(generator_offset, dtype=float).reshape(2)
-    ang = pose[:, 2][:, None] + arr[None, :]  # (P, A) sensor x axis, world
-    x = pose[:, 0][:, None] + gx * np.cos(ang) - gy * np.sin(ang)
-    y = pose[:, 1][:, None] + gx * np.sin(ang) + gy * np.cos(ang)
+    ang = beam_angles(pose, arr)  # (P, A) sensor x axis, world
+    gen = sensor_to_world(pose, arr, generator_offset)  # (P, A, 2)
     theta = np.stack([ang, ang + np.pi], axis=-1)
     return Beams(
-        x=np.repeat(x[:, :, None], 2, axis=2),
-        y=np.repeat(y[:, :, None], 2, axis=2),
-        theta=np.arctan2(np.sin(theta), np.cos(theta)),
+        x=np.repeat(gen[:, :, None, 0], 2, axis=2),
+        y=np.repeat(gen[:, :, None, 1], 2, axis=2),
+        theta=wrap_angle(theta),
     )
 
 

@@ -18,7 +18,6 @@ NaN (undefined, e.g. sigma of fewer than two errors) is written as ``null``.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import os
@@ -28,6 +27,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from gwcore.hashing import sha256_file
 
 from .defaults import DEFAULTS
 from .errors import DatasetMismatchError, EvalInputError
@@ -44,7 +45,6 @@ __all__ = [
     "score_file",
     "score_objects",
     "resolve_dataset",
-    "sha256_file",
     "to_jsonable",
     "write_json",
     "read_json",
@@ -93,15 +93,6 @@ class Scored:
     omap: Any
 
 
-def sha256_file(path: str | os.PathLike[str]) -> str:
-    """Hex SHA-256 of a file's bytes."""
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 def resolve_dataset(map_path: str | os.PathLike[str], omap: Any, override: Any = None) -> Path:
     """The dataset a map was made from, checked against the map's ``source_sha256``.
 
@@ -145,11 +136,8 @@ def _mapping_setting(omap: Any, ds: Any, key: str, default: Any) -> Any:
     params = getattr(omap, "params", None) or {}
     if key in params:
         return params[key]
-    toml_text = ds.attrs.get("scenario_toml") if hasattr(ds, "attrs") else None
-    if toml_text:
-        import scenarios
-
-        return getattr(scenarios.loads(str(toml_text)).mapping, key, default)
+    if hasattr(ds, "scenario_section"):
+        return ds.scenario_section("mapping").get(key, default)
     return default
 
 

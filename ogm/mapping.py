@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from dataclasses import dataclass
 
 import numpy as np
@@ -80,14 +79,7 @@ def cones_of(ds: Dataset, echoes: EchoTable, params: MappingParams) -> Cones:
 
 
 def _outline_bbox(ds: Dataset) -> tuple[float, float, float, float] | None:
-    text = ds.attrs.get("scenario_toml")
-    if not text:
-        return None
-    try:
-        plate = tomllib.loads(str(text)).get("plate", {})
-    except tomllib.TOMLDecodeError:
-        return None
-    outline = plate.get("outline")
+    outline = ds.scenario_section("plate").get("outline")
     if not outline:
         return None
     pts = np.asarray(outline, dtype=np.float64)

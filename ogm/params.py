@@ -10,16 +10,25 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
+import types
+import typing
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 from .errors import MappingInputError
 
 if TYPE_CHECKING:
     from .dataset import Dataset
 
-__all__ = ["MappingParams", "OCTOMAP_CLAMP_MIN", "OCTOMAP_CLAMP_MAX"]
+__all__ = [
+    "MappingParams",
+    "OCTOMAP_CLAMP_MIN",
+    "OCTOMAP_CLAMP_MAX",
+    "MAX_ECHOES_PER_DIRECTION",
+    "check_parameter_types",
+]
 
 #: OctoMap's default clamping thresholds, p = 0.1192 and 0.971 (Hornung et al. 2013,
 #: ``OcTreeBaseImpl`` defaults ``clamping_thres_min/max``), as log-odds: [-2.0, 3.5].
@@ -27,6 +36,50 @@ OCTOMAP_CLAMP_MIN = -2.0
 OCTOMAP_CLAMP_MAX = 3.5
 
 _NORMALISE = ("auto", "reference", "direct", "value")
+#: Largest ``echoes_per_direction``: the echo arrays hold this many ranges per cone
+#: (the paper keeps up to two, section 3.2).
+MAX_ECHOES_PER_DIRECTION = 64
+
+
+def _fits(annotation: Any, value: Any) -> bool:
+    """Whether ``value`` fits a field annotation (float: a finite real number)."""
+    origin = typing.get_origin(annotation)
+    if origin in (typing.Union, types.UnionType):
+        args = typing.get_args(annotation)
+        return (value is None and type(None) in args) or any(
+            _fits(a, value) for a in args if a is not type(None)
+        )
+    if annotation is bool:
+        return isinstance(value, bool | np.bool_)
+    if annotation is int:
+        return isinstance(value, int | np.integer) and not isinstance(value, bool | np.bool_)
+    if annotation is float:
+        real = isinstance(value, int | float | np.integer | np.floating)
+        return real and not isinstance(value, bool | np.bool_) and math.isfinite(value)
+    if annotation is str:
+        return isinstance(value, str)
+    if origin is tuple:
+        return isinstance(value, tuple | list) and all(_fits(float, v) for v in value)
+    return True
+
+
+def check_parameter_types(values: dict[str, Any], where: str = "") -> None:
+    """Refuse values that do not fit :class:`MappingParams`' field types (numbers must be
+    finite), with one line naming the parameter; unknown names are ignored.
+
+    Raises
+    ------
+    MappingInputError
+    """
+    hints = typing.get_type_hints(MappingParams)
+    for f in dataclasses.fields(MappingParams):
+        if f.name in values and not _fits(hints[f.name], values[f.name]):
+            kind = str(hints[f.name]).replace("typing.", "")
+            prefix = f"{where}: " if where else ""
+            raise MappingInputError(
+                f"{prefix}mapping parameter {f.name!r} = {values[f.name]!r}: must be {kind}"
+                + (" and finite" if "float" in kind else "")
+            )
 
 
 @dataclass(frozen=True)
@@ -134,12 +187,13 @@ class MappingParams:
         def bad(name: str, why: str) -> MappingInputError:
             return MappingInputError(f"mapping parameter {name!r} = {getattr(self, name)!r}: {why}")
 
+        check_parameter_types({f.name: getattr(self, f.name) for f in dataclasses.fields(self)})
         if not 0 < self.band_low < self.band_high:
             raise bad("band_low", f"need 0 < band_low < band_high ({self.band_high})")
         if self.filter_order < 1:
             raise bad("filter_order", "must be at least 1")
-        if self.echoes_per_direction < 1:
-            raise bad("echoes_per_direction", "must be at least 1")
+        if not 1 <= self.echoes_per_direction <= MAX_ECHOES_PER_DIRECTION:
+            raise bad("echoes_per_direction", f"must be in [1, {MAX_ECHOES_PER_DIRECTION}]")
         if self.normalise_to not in _NORMALISE:
             raise bad("normalise_to", f"must be one of {_NORMALISE}")
         if self.normalise_to == "value" and (self.reference_value or 0.0) <= 0.0:
@@ -203,16 +257,10 @@ class MappingParams:
         ``echoes_per_direction``, ``threshold_db``, ``z_max``, ``resolution``) when present,
         then ``overrides`` (any field); ``None`` overrides are ignored."""
         kw: dict[str, Any] = {}
-        text = ds.attrs.get("scenario_toml")
-        if text:
-            try:
-                doc = tomllib.loads(str(text))
-            except tomllib.TOMLDecodeError as e:
-                raise MappingInputError(f"{ds.path}: attribute 'scenario_toml': {e}") from None
-            table = doc.get("mapping", {})
-            for key in ("echoes_per_direction", "threshold_db", "z_max", "resolution"):
-                if key in table:
-                    kw[key] = table[key]
+        table = ds.scenario_section("mapping")
+        for key in ("echoes_per_direction", "threshold_db", "z_max", "resolution"):
+            if key in table:
+                kw[key] = table[key]
         names = {f.name for f in dataclasses.fields(cls)}
         for k, v in overrides.items():
             if k not in names:

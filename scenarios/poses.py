@@ -8,8 +8,12 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from gwcore.frames import sensor_to_world as sensor_positions
+
 from ._model import Robot
 
+#: ``sensor_positions(poses, arrangements, offset)``: the floor's
+#: :func:`gwcore.frames.sensor_to_world`, (n, a, 2) m.
 __all__ = ["resample_path", "robot_poses", "sensor_positions"]
 
 
@@ -65,26 +69,3 @@ def robot_poses(robot: Robot) -> NDArray[np.float64]:
     else:
         heading = np.full(len(xy), np.deg2rad(robot.heading_deg))
     return np.column_stack([xy, heading])
-
-
-def sensor_positions(
-    poses: NDArray[np.float64], arrangements_rad: NDArray[np.float64], offset: tuple[float, float]
-) -> NDArray[np.float64]:
-    """World positions of a sensor-frame point for every pose and arrangement.
-
-    Parameters
-    ----------
-    poses : (n, 3) float, (m, m, rad)
-    arrangements_rad : (a,) float, rad, relative to the heading
-    offset : (x, y) in the sensor frame, m (x along the generator's wave axis)
-
-    Returns
-    -------
-    (n, a, 2) float, m
-    """
-    ang = poses[:, 2][:, None] + np.asarray(arrangements_rad)[None, :]
-    c, s = np.cos(ang), np.sin(ang)
-    ox, oy = offset
-    x = poses[:, 0][:, None] + c * ox - s * oy
-    y = poses[:, 1][:, None] + s * ox + c * oy
-    return np.stack([x, y], axis=-1)
