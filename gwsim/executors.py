@@ -1,15 +1,20 @@
-"""Distributed execution of pose simulations on dask.distributed (optional extra ``[dask]``).
+"""Executors of pose simulations: a local process pool or dask.distributed, one interface.
 
-:func:`dask_results` is the ``executor="dask"`` path of :func:`gwsim.simulate_dataset`.
-Every worker process builds one :class:`gwsim.simulate.PoseSimulator` per scenario (the
-path geometry, the synthesiser and its numba kernels) the first time it sees the scenario,
-keeps it in a small per-process cache, and then only runs ``run_pose(i, seed)``. Results
-come back in task order, with a bounded number of tasks in flight, so memory does not
-grow with the number of poses and the file writer can stream them. :func:`dask_map` does
-the same for any independent jobs (the grid points of a study).
+:func:`gwsim.simulate_dataset` picks one by name (:func:`make_executor`, names in
+:data:`EXECUTORS`) and streams ``executor.map_poses(simulator, tasks)`` into the file:
 
-Output is bit-identical to the serial run for any cluster: pose i draws its noise from
-``SeedSequence(seed, spawn_key=(i,))`` wherever it runs.
+- ``"process"`` (:class:`ProcessPoolBackend`): a local pool of forked (or spawned)
+  processes; with one worker or one task, the poses run in this process.
+- ``"dask"`` (:class:`DaskBackend`, optional extra ``[dask]``): a LocalCluster of
+  ``workers`` processes, a running scheduler, or a client given by the caller.
+
+Both build one simulator per worker process from the scenario, the first time it is
+needed (``type(runner)(runner.scenario)``, so this module never imports the simulator),
+keep a bounded number of tasks in flight, so memory does not grow with the number of
+poses, and yield the results in task order, so the file writer can stream them. Output
+is bit-identical to the serial run for any executor and worker count: pose i draws its
+noise from ``SeedSequence(seed, spawn_key=(i,))`` wherever it runs. :func:`dask_map`
+does the same for any independent jobs (the grid points of a study).
 
 >>> import scenarios                                                   # doctest: +SKIP
 >>> from gwsim import simulate_dataset                                 # doctest: +SKIP
@@ -22,34 +27,145 @@ Output is bit-identical to the serial run for any cluster: pose i draws its nois
 from __future__ import annotations
 
 import hashlib
+import multiprocessing as mp
 import threading
+from abc import ABC, abstractmethod
 from collections import OrderedDict, deque
 from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor
 from contextlib import contextmanager
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import Any, Protocol, Self, TypeVar
 
 import scenarios
 from scenarios import Scenario
 
 from .errors import SimulationInputError
 
-if TYPE_CHECKING:
-    from .simulate import PoseResult, PoseSimulator
-
-__all__ = ["dask_client", "dask_map", "dask_results", "scenario_token"]
+__all__ = [
+    "EXECUTORS",
+    "DaskBackend",
+    "Executor",
+    "PoseRunner",
+    "ProcessPoolBackend",
+    "Task",
+    "dask_client",
+    "dask_map",
+    "make_executor",
+    "scenario_token",
+]
 
 T = TypeVar("T")
 R = TypeVar("R")
 
-#: Simulators kept per worker process (a study sends one scenario after another).
+#: One pose to simulate: (pose index, seed).
+Task = tuple[int, int]
+
+#: Simulators kept per dask worker process (a study sends one scenario after another).
 _CACHE_SIZE = 4
-#: Tasks kept in flight per worker thread: enough to hide scheduling latency, few enough
-#: that finished A-scans waiting for an earlier pose stay a bounded amount of memory.
+#: Dask tasks kept in flight per worker thread: enough to hide scheduling latency, few
+#: enough that finished A-scans waiting for an earlier pose stay a bounded amount of memory.
 _IN_FLIGHT_PER_THREAD = 4
-#: Poses per task at most (a task should be much longer than dask's ~1 ms overhead).
+#: Poses per dask task at most (a task should be much longer than dask's ~1 ms overhead).
 _MAX_BATCH = 8
 
-_SIMS: OrderedDict[str, PoseSimulator] = OrderedDict()
+
+class Transferable(Protocol):
+    """A pose result that can make itself cheaper to send between processes."""
+
+    def encoded(self) -> Self:
+        """The same result, with the A-scans compressed in the worker."""
+        ...
+
+
+_Out = TypeVar("_Out", bound=Transferable, covariant=True)
+_Res = TypeVar("_Res", bound=Transferable)
+
+
+class PoseRunner(Protocol[_Out]):
+    """What an executor runs: the poses of one scenario (:class:`gwsim.simulate.PoseSimulator`).
+
+    Worker processes build their own runner with ``type(runner)(runner.scenario)``: the
+    class must be importable by them and constructible from the scenario alone.
+    """
+
+    @property
+    def scenario(self) -> Scenario:
+        """The scenario whose poses are run."""
+        ...
+
+    def run_pose(self, index: int, seed: int) -> _Out:
+        """The result of pose ``index`` with the noise of ``seed``."""
+        ...
+
+
+class Executor(ABC):
+    """Runs the poses of a scenario somewhere and yields the results in task order."""
+
+    @abstractmethod
+    def map_poses(self, runner: PoseRunner[_Res], tasks: Sequence[Task]) -> Iterator[_Res]:
+        """``runner.run_pose(i, seed)`` for every ``(i, seed)`` of ``tasks``, in that order.
+
+        ``runner`` itself serves the poses run in this process; other processes build
+        their own copy from ``runner.scenario``.
+        """
+
+
+def _serial(runner: PoseRunner[_Res], tasks: Sequence[Task]) -> Iterator[_Res]:
+    """The poses one after the other in this process."""
+    for index, seed in tasks:
+        yield runner.run_pose(index, seed)
+
+
+# ---- process pool ----------------------------------------------------------------------
+#: The simulator of a pool worker process, built by its initializer.
+_WORKER: Any = None
+
+
+def _init_worker(build: Callable[[Scenario], Any], scenario: Scenario) -> None:
+    global _WORKER
+    _WORKER = build(scenario)
+
+
+def _work(task: Task) -> Any:
+    """Pool worker side: one pose, its A-scans compressed here (in parallel)."""
+    assert _WORKER is not None
+    return _WORKER.run_pose(*task).encoded()
+
+
+class ProcessPoolBackend(Executor):
+    """A local pool of ``workers`` processes (fork where available, else spawn).
+
+    ``concurrent.futures`` rather than ``multiprocessing.Pool``: a worker that dies
+    raises ``BrokenProcessPool`` here instead of leaving the run waiting forever. At most
+    ``2 workers + 2`` poses are in flight, which bounds memory whatever the writer's speed.
+    """
+
+    def __init__(self, workers: int) -> None:
+        self.workers = int(workers)
+
+    def map_poses(self, runner: PoseRunner[_Res], tasks: Sequence[Task]) -> Iterator[_Res]:
+        if self.workers <= 1 or len(tasks) <= 1:
+            yield from _serial(runner, tasks)
+            return
+        method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+        window = 2 * self.workers + 2
+        with ProcessPoolExecutor(
+            self.workers,
+            mp_context=mp.get_context(method),
+            initializer=_init_worker,
+            initargs=(type(runner), runner.scenario),
+        ) as pool:
+            pending: deque[Future[_Res]] = deque()
+            for task in tasks:
+                pending.append(pool.submit(_work, task))
+                if len(pending) >= window:
+                    yield pending.popleft().result()
+            while pending:
+                yield pending.popleft().result()
+
+
+# ---- dask ------------------------------------------------------------------------------
+_SIMS: OrderedDict[str, Any] = OrderedDict()
 _SIMS_LOCK = threading.Lock()
 
 
@@ -59,14 +175,12 @@ def scenario_token(scenario: Scenario) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
-def _simulator(token: str, scenario: Scenario) -> PoseSimulator:
-    """The process's PoseSimulator for ``scenario``, built on first use."""
-    from .simulate import PoseSimulator
-
+def _simulator(token: str, build: Callable[[Scenario], Any], scenario: Scenario) -> Any:
+    """The dask worker process's simulator for ``scenario``, built on first use."""
     with _SIMS_LOCK:  # a worker with several threads builds it once
         sim = _SIMS.get(token)
         if sim is None:
-            sim = PoseSimulator(scenario)
+            sim = build(scenario)
             _SIMS[token] = sim
             while len(_SIMS) > _CACHE_SIZE:
                 _SIMS.popitem(last=False)
@@ -75,9 +189,11 @@ def _simulator(token: str, scenario: Scenario) -> PoseSimulator:
         return sim
 
 
-def _run_batch(token: str, scenario: Scenario, batch: Sequence[tuple[int, int]]) -> list[Any]:
-    """Worker side: simulate the poses of one task (runs in the dask worker process)."""
-    sim = _simulator(token, scenario)
+def _run_batch(
+    token: str, build: Callable[[Scenario], Any], scenario: Scenario, batch: Sequence[Task]
+) -> list[Any]:
+    """Dask worker side: simulate the poses of one task."""
+    sim = _simulator(token, build, scenario)
     return [sim.run_pose(i, seed) for i, seed in batch]
 
 
@@ -124,50 +240,50 @@ def dask_client(*, workers: int = 1, scheduler: str | None = None) -> Iterator[A
             cluster.close()
 
 
-def dask_results(
-    scenario: Scenario,
-    tasks: Sequence[tuple[int, int]],
-    *,
-    workers: int,
-    scheduler: str | None,
-) -> Iterator[PoseResult]:
-    """Simulate ``tasks`` on a dask cluster and yield the results in task order.
+class DaskBackend(Executor):
+    """dask.distributed: a running ``client``, a ``scheduler`` address, or a LocalCluster.
 
     Parameters
     ----------
-    scenario : Scenario
-        Sent to every worker once (scattered); each worker process builds its
-        ``PoseSimulator`` from it on first use.
-    tasks : sequence of (pose_index, seed)
     workers : int
-        Worker processes of the LocalCluster started when ``scheduler`` is None (one
-        thread each); ignored with a scheduler address.
+        Worker processes of the LocalCluster started when neither ``client`` nor
+        ``scheduler`` is given (one thread each).
     scheduler : str, optional
         Address of a running scheduler, e.g. ``"tcp://10.0.0.5:8786"``.
-
-    Yields
-    ------
-    PoseResult, one per task, in the order of ``tasks``.
+    client : distributed.Client, optional
+        A client to use as it is (not closed here).
 
     Notes
     -----
-    LocalCluster workers are spawned processes: a script that calls this at import
-    level needs the usual ``if __name__ == "__main__":`` guard.
+    The scenario is scattered to every worker once; poses go out in batches of up to
+    ``_MAX_BATCH``. LocalCluster workers are spawned processes: a script that runs this
+    at import level needs the usual ``if __name__ == "__main__":`` guard.
     """
-    if not tasks:
-        return
-    with dask_client(workers=workers, scheduler=scheduler) as client:
-        yield from _ordered(client, scenario, tasks)
+
+    def __init__(self, workers: int = 1, scheduler: str | None = None, client: Any = None):
+        self.workers = int(workers)
+        self.scheduler = scheduler
+        self.client = client
+
+    def map_poses(self, runner: PoseRunner[_Res], tasks: Sequence[Task]) -> Iterator[_Res]:
+        if not tasks:
+            return
+        if self.client is not None:
+            yield from _ordered(self.client, runner, tasks)
+            return
+        with dask_client(workers=self.workers, scheduler=self.scheduler) as client:
+            yield from _ordered(client, runner, tasks)
 
 
-def _ordered(client: Any, scenario: Scenario, tasks: Sequence[tuple[int, int]]) -> Iterator[Any]:
-    """Submit batches with a bounded window, yield the poses in task order."""
+def _ordered(client: Any, runner: PoseRunner[_Res], tasks: Sequence[Task]) -> Iterator[_Res]:
+    """Submit batches of poses with a bounded window, yield the poses in task order."""
     threads = max(1, sum(client.nthreads().values()))
     batch = max(1, min(_MAX_BATCH, len(tasks) // (threads * 16)))
     batches = [list(tasks[i : i + batch]) for i in range(0, len(tasks), batch)]
-    token = scenario_token(scenario)
-    [scen] = client.scatter([scenario], broadcast=True, hash=False)
-    for results in _window(client, _run_batch, [(token, scen, b) for b in batches]):
+    token = scenario_token(runner.scenario)
+    [scen] = client.scatter([runner.scenario], broadcast=True, hash=False)
+    calls = [(token, type(runner), scen, b) for b in batches]
+    for results in _window(client, _run_batch, calls):
         yield from results
 
 
@@ -210,3 +326,23 @@ def dask_map(
         return
     with dask_client(workers=workers, scheduler=scheduler) as c:
         yield from _window(c, fn, calls)
+
+
+# ---- by name ---------------------------------------------------------------------------
+#: Executor names accepted by :func:`make_executor` (and ``simulate_dataset(executor=)``).
+EXECUTORS: dict[str, type[Executor]] = {"process": ProcessPoolBackend, "dask": DaskBackend}
+
+
+def make_executor(name: str, *, workers: int, scheduler: str | None = None) -> Executor:
+    """The executor called ``name`` (a key of :data:`EXECUTORS`) with ``workers`` processes.
+
+    ``scheduler`` is the address of a running dask scheduler (``"dask"`` only; ignored by
+    the process pool, as by ``simulate_dataset``).
+    """
+    if name == "process":
+        return ProcessPoolBackend(workers)
+    if name == "dask":
+        return DaskBackend(workers, scheduler=scheduler)
+    raise SimulationInputError(
+        f"executor must be one of {', '.join(map(repr, EXECUTORS))}, got {name!r}"
+    )

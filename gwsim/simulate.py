@@ -7,11 +7,8 @@ so the output is bit-identical for any number of workers and for a resumed run. 
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import os
-from collections import deque
 from collections.abc import Iterator
-from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,6 +29,7 @@ from .dataset import (
 )
 from .electronics import Electronics
 from .errors import SimulationInputError
+from .executors import make_executor
 from .modes import mode_order
 from .paths import PathGeometry, RayPath, trace_paths
 from .reflection import s0_velocity
@@ -194,50 +192,13 @@ class PoseSimulator:
         }
 
 
-# ---- process pool ----------------------------------------------------------------------
-_WORKER: PoseSimulator | None = None
-
-
-def _init_worker(scenario: Scenario) -> None:
-    global _WORKER
-    _WORKER = PoseSimulator(scenario)
-
-
-def _work(args: tuple[int, int]) -> PoseResult:
-    assert _WORKER is not None
-    return _WORKER.run_pose(*args).encoded()
-
-
 def _results(
     sim: PoseSimulator, start: int, seed: int, workers: int, executor: str, scheduler: str | None
 ) -> Iterator[PoseResult]:
+    """The poses from ``start`` on, run by the executor called ``executor``, in order."""
     tasks = [(i, seed) for i in range(start, len(sim.poses))]
-    if executor == "dask":
-        from .executors import dask_results  # dask is an optional extra
-
-        yield from dask_results(sim.scenario, tasks, workers=workers, scheduler=scheduler)
-        return
-    if workers <= 1 or len(tasks) <= 1:
-        for t in tasks:
-            yield sim.run_pose(*t)
-        return
-    method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-    window = 2 * workers + 2  # poses in flight: bounds memory whatever the writer's speed
-    # concurrent.futures (not multiprocessing.Pool): a worker that dies raises
-    # BrokenProcessPool here instead of leaving the run waiting forever
-    with ProcessPoolExecutor(
-        workers,
-        mp_context=mp.get_context(method),
-        initializer=_init_worker,
-        initargs=(sim.scenario,),
-    ) as pool:
-        pending: deque[Future[PoseResult]] = deque()
-        for t in tasks:
-            pending.append(pool.submit(_work, t))
-            if len(pending) >= window:
-                yield pending.popleft().result()
-        while pending:
-            yield pending.popleft().result()
+    backend = make_executor(executor, workers=workers, scheduler=scheduler)
+    yield from backend.map_poses(sim, tasks)
 
 
 def simulate_dataset(

@@ -16,8 +16,8 @@ from simcases import rectangle
 
 pytest.importorskip("distributed")
 
-from gwsim.executors import _ordered, dask_results, scenario_token  # noqa: E402
-from gwsim.simulate import PoseSimulator, simulate_dataset  # noqa: E402
+from gwsim.executors import DaskBackend, make_executor, scenario_token  # noqa: E402
+from gwsim.simulate import PoseResult, PoseSimulator, simulate_dataset  # noqa: E402
 
 #: 11 poses along 0.5 m, order 2, a 1 ms record: a few seconds serially.
 SCENARIO = rectangle(order=2, duration=1.0e-3, snr=30.0, path="[[0.4, 0.5], [0.9, 0.5]]")
@@ -43,7 +43,7 @@ def test_dask_local_cluster_matches_serial_byte_for_byte(tmp_path: Path) -> None
     assert t_d == t_s
 
 
-def test_dask_results_come_in_task_order_with_one_simulator_per_worker() -> None:
+def test_dask_backend_results_come_in_task_order_with_one_simulator_per_worker() -> None:
     """Tasks given out of pose order come back in the given order, each equal to the
     in-process PoseSimulator's result; every worker process built one simulator."""
     distributed = pytest.importorskip("distributed")
@@ -55,7 +55,7 @@ def test_dask_results_come_in_task_order_with_one_simulator_per_worker() -> None
         ) as cluster,
         distributed.Client(cluster) as client,
     ):
-        got = list(_ordered(client, SCENARIO, tasks))
+        got = list(DaskBackend(client=client).map_poses(local, tasks))
         token = scenario_token(SCENARIO)
         cached = client.run(lambda: list(__import__("gwsim.executors").executors._SIMS))
     assert [r.index for r in got] == [i for i, _ in tasks]
@@ -65,8 +65,24 @@ def test_dask_results_come_in_task_order_with_one_simulator_per_worker() -> None
     assert any(keys == [token] for keys in cached.values())
 
 
-def test_dask_results_empty_task_list_starts_nothing() -> None:
-    assert list(dask_results(SCENARIO, [], workers=2, scheduler=None)) == []
+def test_dask_backend_empty_task_list_starts_nothing(monkeypatch: pytest.MonkeyPatch) -> None:
+    """No task, no cluster: neither a client is made nor the runner asked for a pose."""
+    from gwsim import executors
+
+    def no_cluster(**kwargs: object) -> None:
+        raise AssertionError("no cluster for no task")
+
+    monkeypatch.setattr(executors, "dask_client", no_cluster)
+
+    class Refuses:
+        scenario = SCENARIO
+
+        def run_pose(self, index: int, seed: int) -> PoseResult:
+            raise AssertionError("no pose to run")
+
+    backend = make_executor("dask", workers=2)
+    assert isinstance(backend, DaskBackend)
+    assert list(backend.map_poses(Refuses(), [])) == []
 
 
 def test_dask_map_keeps_item_order() -> None:
