@@ -24,7 +24,7 @@ def add_set_option(p: argparse.ArgumentParser) -> None:
 
 
 def overrides_from(args: argparse.Namespace) -> dict[str, object]:
-    from scenarios._loader import parse_override
+    from scenarios import parse_override
 
     return dict(parse_override(t) for t in args.overrides)
 

@@ -219,11 +219,9 @@ class Realisation:
 def _check_on_plate(s: Scenario, real: Realisation, poses: NDArray[np.float64]) -> None:
     """The true sensor positions must stay on the plate, as validation checks the nominal
     ones; a drift or placement error that pushes one off is reported, not simulated."""
-    from scenarios._validate import EDGE_CLEARANCE
-
     true = real.true_poses if real.true_poses is not None else poses
     arr = np.deg2rad(np.asarray(s.robot.arrangements_deg, dtype=float))
-    inner = scenarios.plate_polygon(s.plate).buffer(-EDGE_CLEARANCE)
+    inner = scenarios.plate_polygon(s.plate).buffer(-scenarios.EDGE_CLEARANCE)
     for name, off in [("generator", real.generator), *(("receiver", r) for r in real.receivers)]:
         pos = scenarios.sensor_positions(true, arr, tuple(off)).reshape(-1, 2)
         inside = shapely.contains_xy(inner, pos[:, 0], pos[:, 1])

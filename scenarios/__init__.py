@@ -8,6 +8,7 @@ This package knows no physics (DESIGN section 2). Example::
     128000.0
 """
 
+from ._loader import parse_override
 from ._model import (
     Acquisition,
     Errors,
@@ -23,12 +24,14 @@ from ._model import (
 )
 from ._registry import builtin_ids, builtin_path, list_builtins, load, loads
 from ._toml_out import to_dict, to_toml
+from ._validate import EDGE_CLEARANCE
 from .errors import ScenarioError, ScenarioWarning, UnknownScenarioError
 from .geometry import Reflectors, plate_polygon, reflectors
 from .outline_io import read_outline, write_dxf, write_stl
 from .poses import robot_poses, sensor_positions
 
 __all__ = [
+    "EDGE_CLEARANCE",
     "Acquisition",
     "Errors",
     "Excitation",
@@ -49,6 +52,7 @@ __all__ = [
     "list_builtins",
     "load",
     "loads",
+    "parse_override",
     "plate_polygon",
     "read_outline",
     "reflectors",
