@@ -30,9 +30,9 @@ validate: install  ## full-wave validation of the ray model (slow)
 	$(BIN)/gwogm validate --all -o validation
 
 lint: install  ## ruff and mypy
-	$(BIN)/ruff check gwcore gwsim scenarios ogm eval gwogm tests benchmarks
-	$(BIN)/ruff format --check gwcore gwsim scenarios ogm eval gwogm tests benchmarks
-	$(BIN)/mypy gwcore gwsim scenarios ogm eval gwogm
+	$(BIN)/ruff check gwcore gwsim fullwave scenarios ogm eval gwogm tests benchmarks
+	$(BIN)/ruff format --check gwcore gwsim fullwave scenarios ogm eval gwogm tests benchmarks
+	$(BIN)/mypy gwcore gwsim fullwave scenarios ogm eval gwogm
 
 clean:  ## remove the virtual environment and caches
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache

@@ -9,7 +9,7 @@ __all__ = ["register"]
 
 def _validate(args: argparse.Namespace) -> int:
     from eval.errors import EvalInputError
-    from gwsim.validation import case_names, run_validation
+    from fullwave import case_names, run_validation
 
     if args.all == (args.case is not None):
         raise EvalInputError("give one CASE or --all (cases: " + ", ".join(case_names()) + ")")

@@ -319,10 +319,11 @@ def test_synthesis_pair_sum_against_per_force_rays() -> None:
     travel time and polarisation ``(u.d_dep)(u.d_arr)`` (aperture made negligible)."""
     import dataclasses
 
-    from gwsim import transducer, validation
+    from fullwave import cases
+    from gwsim import transducer
     from gwsim.simulate import PoseSimulator
 
-    s = validation.CASES["corner-28"].scenario()
+    s = cases.CASES["corner-28"].scenario()
     s = dataclasses.replace(s, transducer=dataclasses.replace(s.transducer, aperture=1e-6))
     sim = PoseSimulator(s)
     angle, paths = sim.trace(0, 0)
@@ -372,10 +373,10 @@ def test_converted_paths_only_in_sh0() -> None:
     SH1 A-scan lists converted arrivals for SH0 only, and SH1's transfer ignores them."""
     import dataclasses
 
-    from gwsim import validation
+    from fullwave import cases
     from gwsim.simulate import PoseSimulator
 
-    s = validation.CASES["corner-28"].scenario()
+    s = cases.CASES["corner-28"].scenario()
     s = dataclasses.replace(s, acquisition=dataclasses.replace(s.acquisition, modes=("SH0", "SH1")))
     sim = PoseSimulator(s)
     angle, paths = sim.trace(0, 0)

@@ -1,4 +1,4 @@
-"""Full-wave reference (gwsim.fullwave, devito): grid setup and one small run.
+"""Full-wave reference (fullwave.solver, devito): grid setup and one small run.
 
 Outside truths: the free-surface rules of the vacuum formulation (Zahradnik et al. 1993:
 lambda = mu = 0 outside, harmonic mu on the shear-stress nodes, half the cell mass on an
@@ -16,7 +16,7 @@ from gwsim.errors import SimulationInputError
 
 devito = pytest.importorskip("devito")
 
-from gwsim.fullwave import (  # noqa: E402
+from fullwave import (  # noqa: E402
     FullWaveSimulator,
     build_grid,
     material_arrays,
@@ -88,7 +88,7 @@ def test_time_step_keeps_leapfrog_dispersion_small() -> None:
     """The leapfrog's closed-form dispersion ``sin(omega dt/2)/(dt/2) = c k`` gives a group
     velocity ``c / cos(omega dt/2)``, (omega dt)^2/8 fast: at most 1e-4 at f0 (0.05 us over
     500 us), i.e. 3 steps per 0.1 us sample here, whatever h."""
-    from gwsim.fullwave import TIME_DISPERSION
+    from fullwave import TIME_DISPERSION
 
     s = _scenario()
     for h in (1e-3, 0.5e-3):
@@ -124,7 +124,7 @@ def test_crop_gets_absorbing_layers_only_on_cut_sides() -> None:
 
 @pytest.fixture(scope="module")
 def small_run() -> dict[str, object]:
-    from gwsim.validation import _envelope, _peak, ray_traces
+    from fullwave.compare import _envelope, _peak, ray_traces
 
     s = _scenario()
     fw = FullWaveSimulator(s, spacing=1e-3, crop=CROP)

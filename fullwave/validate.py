@@ -1,0 +1,67 @@
+"""``gwogm validate``: run cases, write ``validation.json``, the plots and the traces."""
+
+from __future__ import annotations
+
+import json
+import time as _time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gwsim.errors import SimulationInputError
+
+from .cases import CASES, TARGETS
+from .compare import check_targets, run_case
+from .plots import plot_case
+
+__all__ = ["run_validation"]
+
+
+def run_validation(
+    names: Sequence[str],
+    out_dir: str | Path,
+    *,
+    spacing: float = 1.0e-3,
+    plots: bool = True,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Run cases, write ``out_dir/validation.json`` and ``out_dir/<case>.png``."""
+    unknown = [n for n in names if n not in CASES]
+    if unknown:
+        raise SimulationInputError(
+            f"unknown validation case {unknown[0]!r}; known: {', '.join(CASES)}"
+        )
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    records = []
+    t0 = _time.perf_counter()
+    for n in names:
+        t1 = _time.perf_counter()
+        res = run_case(CASES[n], spacing=spacing)
+        rec = res.record
+        rec["misses"] = check_targets(rec)
+        rec["wall_s"] = round(_time.perf_counter() - t1, 1)
+        records.append(rec)
+        if plots and not rec.get("skipped"):
+            plot_case(res, out / f"{n}.png")
+            np.savez_compressed(out / f"{n}.npz", time=res.time, ray=res.ray, fullwave=res.fw)
+        if progress:
+            status = (
+                "skipped"
+                if rec.get("skipped")
+                else ("ok" if not rec["misses"] else "; ".join(rec["misses"]))
+            )
+            print(f"{n}: {status} ({rec['wall_s']} s)", flush=True)
+    doc = {
+        "targets": {
+            "dt_us": TARGETS.dt_us,
+            "damp_db": TARGETS.damp_db,
+            "correlation": TARGETS.correlation,
+        },
+        "cases": records,
+        "wall_s": round(_time.perf_counter() - t0, 1),
+    }
+    (out / "validation.json").write_text(json.dumps(doc, indent=2) + "\n")
+    return doc
