@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ogm.grid import FREE_P, OCCUPIED_P
+
 __all__ = ["EvalDefaults", "DEFAULTS", "PAPER_SIGMA_MM"]
 
 #: The paper's experimental range accuracy, 1 sigma, mm (section 4.2, Fig. 14b).
@@ -21,13 +23,10 @@ class EvalDefaults:
 
     Attributes
     ----------
-    occupied_p : float
-        A cell is occupied when its probability is at least this (0.65, the default
-        ``occupied_thresh`` of nav2 ``map_saver``, so scores agree with what a ROS user
-        sees in the saved trinary map).
-    free_p : float
-        A cell is free when its probability is at most this (0.25, nav2 ``free_thresh``).
-        Cells in between are unknown.
+    occupied_p, free_p : float
+        A cell is occupied when its probability is at least ``occupied_p``, free when it
+        is at most ``free_p``: :data:`ogm.grid.OCCUPIED_P` and :data:`ogm.grid.FREE_P`,
+        the thresholds of the map's PNG and ROS map.
     map_tolerance : float
         m. An occupied cell within this distance of a true reflector is correct, and a
         boundary sample with an occupied cell within it is recalled. 5 mm is about three
@@ -53,8 +52,8 @@ class EvalDefaults:
         when the map does not record its own (paper 3.2: up to two echoes per direction).
     """
 
-    occupied_p: float = 0.65
-    free_p: float = 0.25
+    occupied_p: float = OCCUPIED_P
+    free_p: float = FREE_P
     map_tolerance: float = 0.005
     range_gate: float = 0.020
     histogram_bins: int = 7

@@ -1,7 +1,8 @@
 """Scores of an occupancy map against the true geometry (DESIGN section 8).
 
-Cells are classified from the log-odds as nav2 ``map_saver`` does: occupied when
-p >= 0.65, free when p <= 0.25, unknown otherwise. Distances are measured on the grid
+Cells are classified from the log-odds by :func:`ogm.grid.occupancy_masks`, the rule of
+the map's PNG and ROS map (nav2 ``map_saver``'s thresholds, :data:`ogm.grid.OCCUPIED_P`
+and :data:`ogm.grid.FREE_P`). Distances are measured on the grid
 with Euclidean distance transforms (``scipy.ndimage.distance_transform_edt``), between
 cell centres; the true reflectors are rasterised into the cells they pass through, so the
 quantisation is at most half a cell (0.5 mm at the paper's 1 mm grid), well inside the
@@ -31,6 +32,9 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from ogm.errors import MappingInputError
+from ogm.grid import occupancy_masks
 
 from .defaults import DEFAULTS
 from .errors import EvalInputError
@@ -80,20 +84,15 @@ class Grid:
         return xc, yc
 
 
-def _logit(p: float) -> float:
-    return float(np.log(p / (1.0 - p)))
-
-
 def classify(
     log_odds: Any, *, occupied_p: float = DEFAULTS.occupied_p, free_p: float = DEFAULTS.free_p
 ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
-    """Occupied (p >= occupied_p) and free (p <= free_p) masks of a log-odds grid."""
-    if not 0.0 < free_p < occupied_p < 1.0:
-        raise EvalInputError(
-            f"thresholds must satisfy 0 < free_p < occupied_p < 1 (got {free_p}, {occupied_p})"
-        )
-    lo = np.asarray(log_odds)
-    return lo >= _logit(occupied_p) - 1e-7, lo <= _logit(free_p) + 1e-7
+    """Occupied (p >= occupied_p) and free (p <= free_p) masks of a log-odds grid
+    (:func:`ogm.grid.occupancy_masks`; thresholds out of order raise EvalInputError)."""
+    try:
+        return occupancy_masks(log_odds, occupied=occupied_p, free=free_p)
+    except MappingInputError as e:
+        raise EvalInputError(str(e)) from None
 
 
 def sample_segments(

@@ -18,14 +18,17 @@ from __future__ import annotations
 from .dataset import Dataset, Truth, read_dataset, sha256_of
 from .echoes import EchoTable, extract_echoes
 from .errors import DatasetFormatError, MappingInputError
-from .grid import GridSpec, probability
+from .grid import FREE_P, OCCUPIED_P, GridSpec, classify, occupancy_masks, probability
 from .mapfile import OccupancyMap, read_map, write_map
 from .mapping import build_map, map_file
 from .params import MappingParams
-from .render import classify, write_png, write_ros_map
+from .plots import write_png
+from .rosmap import write_ros_map
 from .sensor_model import inverse_sensor_model
 
 __all__ = [
+    "FREE_P",
+    "OCCUPIED_P",
     "Dataset",
     "DatasetFormatError",
     "EchoTable",
@@ -39,6 +42,7 @@ __all__ = [
     "extract_echoes",
     "inverse_sensor_model",
     "map_file",
+    "occupancy_masks",
     "probability",
     "read_dataset",
     "read_map",

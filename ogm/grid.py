@@ -4,7 +4,11 @@ World frame x right, y up, metres. Grid arrays are indexed ``(row, col) = (iy, i
 ``origin`` is the world position of the lower-left corner of cell (0, 0); cell (iy, ix)
 covers ``[x0 + ix * res, x0 + (ix + 1) * res) x [y0 + iy * res, y0 + (iy + 1) * res)`` and
 its centre is at ``x0 + (ix + 0.5) * res``. Row 0 is the *bottom* row (image formats that
-put row 0 at the top flip on output, see :mod:`ogm.render`).
+put row 0 at the top flip on output, see :mod:`ogm.rosmap` and :mod:`ogm.plots`).
+
+A cell is *occupied* when its probability of occupancy is at least :data:`OCCUPIED_P`,
+*free* when it is at most :data:`FREE_P`, *unknown* in between (:func:`classify`); the
+PNG, the ROS map and the map scores of :mod:`eval` all use this one rule.
 """
 
 from __future__ import annotations
@@ -13,10 +17,31 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .errors import MappingInputError
 
-__all__ = ["GridSpec", "update_log_odds", "probability", "log_odds_of"]
+__all__ = [
+    "FREE_P",
+    "OCCUPIED_P",
+    "GridSpec",
+    "classify",
+    "log_odds_of",
+    "occupancy_masks",
+    "probability",
+    "update_log_odds",
+]
+
+#: A cell is occupied when its probability is at least this: 0.65, the default
+#: ``occupied_thresh`` of nav2 ``map_saver``, so the scores agree with what a ROS user sees
+#: in the saved trinary map.
+OCCUPIED_P = 0.65
+#: A cell is free when its probability is at most this: 0.25, nav2's ``free_thresh``.
+FREE_P = 0.25
+#: Slack of the comparison in log-odds: a cell that lies on a threshold counts, whatever
+#: the float32 rounding of the stored log-odds (half a float32 step is at most 6e-8 near
+#: either threshold).
+_LOG_ODDS_SLACK = 1e-7
 
 
 @dataclass(frozen=True)
@@ -109,3 +134,43 @@ def probability(log_odds: np.ndarray) -> np.ndarray:
 def log_odds_of(p: float) -> float:
     """``log(p / (1 - p))``."""
     return math.log(p / (1.0 - p))
+
+
+def occupancy_masks(
+    log_odds: ArrayLike, *, occupied: float = OCCUPIED_P, free: float = FREE_P
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+    """Occupied (p >= ``occupied``) and free (p <= ``free``) masks of a log-odds grid.
+
+    The comparison is made in log-odds, ``l >= log_odds_of(occupied) - 1e-7`` and
+    ``l <= log_odds_of(free) + 1e-7``, so a cell exactly on a threshold counts.
+
+    Parameters
+    ----------
+    log_odds : array, log-odds of occupancy (0 = the unknown prior)
+    occupied, free : float
+        Probability thresholds, ``0 < free < occupied < 1``.
+    """
+    if not 0.0 < free < occupied < 1.0:
+        raise MappingInputError(
+            f"thresholds must satisfy 0 < free < occupied < 1 (got free={free}, "
+            f"occupied={occupied})"
+        )
+    lo = np.asarray(log_odds)
+    occ = lo >= log_odds_of(occupied) - _LOG_ODDS_SLACK
+    fre = lo <= log_odds_of(free) + _LOG_ODDS_SLACK
+    return occ, fre
+
+
+def classify(
+    log_odds: ArrayLike, *, occupied: float = OCCUPIED_P, free: float = FREE_P
+) -> NDArray[np.int8]:
+    """int8 per cell: 1 occupied, 0 free, -1 unknown (the rule of :func:`occupancy_masks`).
+
+    >>> classify([2.0, 0.0, -2.0]).tolist()
+    [1, -1, 0]
+    """
+    occ, fre = occupancy_masks(log_odds, occupied=occupied, free=free)
+    out = np.full(occ.shape, -1, dtype=np.int8)
+    out[occ] = 1
+    out[fre] = 0
+    return out

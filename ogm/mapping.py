@@ -321,7 +321,8 @@ def map_file(
     ros_prefix: str | os.PathLike[str] | None = None,
 ) -> OccupancyMap:
     """Read a dataset, build its map and write ``map_path`` (and a PNG, a ROS map)."""
-    from .render import write_png, write_ros_map
+    from .plots import write_png
+    from .rosmap import write_ros_map
 
     ds = read_dataset(dataset_path)
     m = build_map(ds, params)
