@@ -1,5 +1,11 @@
-"""Figures of a scored map: the map with the true geometry, the range-error histogram
-(7 bins as the paper's Fig. 14b, and 1 mm bins) and a per-arrangement comparison.
+"""Every figure of :mod:`eval`, the only module of it that imports matplotlib.
+
+- a scored map: the map with the true geometry, the range-error histogram (7 bins as
+  the paper's Fig. 14b, and 1 mm bins) and a per-arrangement comparison
+  (:func:`write_plots`);
+- a dataset's signals: A-scans of one pose, a B-scan of every pose
+  (:func:`plot_ascan`, :func:`plot_bscan`; the traces from :mod:`eval.signal_plots`);
+- a study: scores against each varied key (:func:`plot_study`).
 
 matplotlib is imported inside the functions with the non-interactive Agg backend, so
 importing :mod:`eval` never needs a display.
@@ -8,6 +14,7 @@ importing :mod:`eval` never needs a display.
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -19,8 +26,18 @@ from .truth import TrueGeometry
 
 if TYPE_CHECKING:
     from .scores import Scored
+    from .study import StudyResult
 
-__all__ = ["plot_map", "plot_histogram", "plot_arrangements", "write_plots", "KIND_STYLE"]
+__all__ = [
+    "KIND_STYLE",
+    "plot_arrangements",
+    "plot_ascan",
+    "plot_bscan",
+    "plot_histogram",
+    "plot_map",
+    "plot_study",
+    "write_plots",
+]
 
 #: Line colour and style of each true feature kind in map overlays.
 KIND_STYLE: dict[str, dict[str, Any]] = {
@@ -28,6 +45,13 @@ KIND_STYLE: dict[str, dict[str, Any]] = {
     "cut": {"color": "tab:orange", "linestyle": "-"},
     "hole": {"color": "tab:purple", "linestyle": "-"},
     "weld": {"color": "tab:blue", "linestyle": "--"},
+}
+#: Line colour of a true arrival by its kind (``truth/arrivals/kind``, docs/dataset.md).
+ARRIVAL_COLOURS = {
+    "direct": "0.4",
+    "reflection": "tab:red",
+    "diffraction": "tab:purple",
+    "conversion": "tab:green",
 }
 
 
@@ -222,3 +246,119 @@ def write_plots(
             s["range_breakdown"]["arrangement"], d / "arrangements.png"
         ),
     }
+
+
+# ---- a dataset's signals ---------------------------------------------------------------
+def plot_ascan(
+    dataset: str | Path, output: str | Path, *, pose: int = 0, arrangement: int = 0
+) -> None:
+    """Raw, band-passed and normalised-envelope traces of every receiver at one pose and
+    arrangement, with the detection threshold and (simulated data) the true arrivals."""
+    from .signal_plots import ascan_traces
+
+    plt = _pyplot()
+    tr = ascan_traces(dataset, pose=pose, arrangement=arrangement)
+    ds, params, block, filtered, env = tr.ds, tr.params, tr.raw, tr.filtered, tr.envelope
+    t_us = ds.time * 1e6
+    fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True, constrained_layout=True)
+    for r in range(block.shape[0]):
+        axes[0].plot(t_us, block[r], lw=0.6, label=f"R{r + 1}")
+        axes[1].plot(t_us, filtered[r], lw=0.6, label=f"R{r + 1}")
+        axes[2].plot(t_us, 20 * np.log10(env[r] + 1e-9), lw=0.8, label=f"R{r + 1}")
+    thr = params.threshold_db
+    axes[2].axhline(thr, color="k", ls="--", lw=0.8, label=f"threshold {thr:g} dB")
+    if ds.attrs.get("dead_zone", 0.0) > 0:
+        for ax in axes:
+            ax.axvspan(0, ds.attrs["dead_zone"] * 1e6, color="0.85", zorder=0)
+    if ds.truth is not None:
+        a = ds.truth.arrivals
+        sel = (a["pose"] == pose) & (a["arrangement"] == arrangement)
+        amp = a["amplitude"][sel]
+        strong = amp >= 10 ** (thr / 20) / 3
+        for t, kind, rec in zip(
+            a["time"][sel][strong], a["kind"][sel][strong], a["receiver"][sel][strong], strict=True
+        ):
+            axes[2].axvline(
+                t * 1e6,
+                color=ARRIVAL_COLOURS.get(str(kind), "k"),
+                lw=0.6,
+                ls="-" if rec == 0 else ":",
+                alpha=0.7,
+            )
+        axes[2].plot([], [], color="tab:red", lw=0.6, label="true reflection (R1 -, R2 :)")
+    axes[0].set_ylabel("raw (reference units)")
+    axes[1].set_ylabel(f"band-pass {params.band_low / 1e3:g}-{params.band_high / 1e3:g} kHz")
+    axes[2].set_ylabel("envelope, dB re reference")
+    axes[2].set_ylim(thr - 30, 10)
+    axes[2].set_xlabel("time, us")
+    heading = np.rad2deg(ds.pose[pose, 2] + ds.arrangement[arrangement])
+    axes[0].set_title(
+        f"pose {pose} at ({ds.pose[pose, 0]:.3f}, {ds.pose[pose, 1]:.3f}) m, beam {heading:.0f} deg"
+    )
+    for ax in axes:
+        ax.legend(loc="upper right", fontsize=7)
+    fig.savefig(output, dpi=110)
+    plt.close(fig)
+
+
+def plot_bscan(
+    dataset: str | Path, output: str | Path, *, arrangement: int = 0, receiver: int = 0
+) -> None:
+    """Normalised envelopes (dB) of every pose as an image: pose against time."""
+    from .signal_plots import bscan_rows
+
+    plt = _pyplot()
+    b = bscan_rows(dataset, arrangement=arrangement, receiver=receiver)
+    ds, params = b.ds, b.params
+    fig, ax = plt.subplots(figsize=(10, 6), constrained_layout=True)
+    im = ax.pcolormesh(
+        ds.time * 1e6,
+        np.arange(b.envelope_db.shape[0]),
+        b.envelope_db,
+        vmin=params.threshold_db - 20,
+        vmax=10,
+        cmap="magma",
+        shading="nearest",
+    )
+    fig.colorbar(im, ax=ax, label="envelope, dB re reference")
+    ax.set_xlabel("time, us")
+    ax.set_ylabel("pose")
+    ax.set_title(
+        f"B-scan, arrangement {np.rad2deg(ds.arrangement[arrangement]):.0f} deg, "
+        f"receiver R{receiver + 1}"
+    )
+    fig.savefig(output, dpi=110)
+    plt.close(fig)
+
+
+# ---- a study ---------------------------------------------------------------------------
+def plot_study(result: StudyResult, outdir: str | os.PathLike[str]) -> dict[str, Path]:
+    """``study_<key>.png`` per varied key: F1, coverage and sigma against its values."""
+    from .study import _label
+
+    plt = _pyplot()
+    files: dict[str, Path] = {}
+    panels = (("map.f1", "F1"), ("map.coverage", "coverage"), ("range.sigma_mm", "sigma (mm)"))
+    for key, values in result.axes.items():
+        labels = [_label(v) for v in values]
+        numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
+        xs = [float(v) for v in values] if numeric else list(range(len(values)))
+        fig, axs = plt.subplots(1, 3, figsize=(13, 3.8))
+        for ax, (metric, name) in zip(axs, panels, strict=True):
+            means = []
+            for x, lab in zip(xs, labels, strict=True):
+                ys = [r[metric] for r in result.rows if r[key] == lab and r[metric] is not None]
+                ax.plot([x] * len(ys), ys, "o", color="tab:blue", alpha=0.5, markersize=4)
+                means.append(float(np.mean(ys)) if ys else np.nan)
+            ax.plot(xs, means, "-", color="k", label="mean over other keys")
+            if metric == "range.sigma_mm":
+                ax.axhline(PAPER_SIGMA_MM, color="tab:red", linestyle="--", label="paper 1.7 mm")
+            ax.set_xticks(xs, labels, rotation=30 if not numeric else 0)
+            ax.set_xlabel(key)
+            ax.set_ylabel(name)
+            ax.legend(fontsize=7)
+        fig.suptitle(f"study: scores against {key}")
+        safe = re.sub(r"[^A-Za-z0-9_.-]+", "_", key)
+        files[f"plot:{key}"] = _save(fig, Path(outdir) / f"study_{safe}.png")
+        plt.close(fig)
+    return files

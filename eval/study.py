@@ -9,7 +9,8 @@ axis leaves the other points' numbers unchanged.
 
 Outputs in the study folder: ``points/<slug>/`` (data, map, scores of each point),
 ``study.csv``, ``study.json`` and ``study_<key>.png`` (F1, coverage and sigma against each
-varied key; one marker per point, the line through the mean over the other keys).
+varied key; one marker per point, the line through the mean over the other keys; drawn by
+:func:`eval.plots.plot_study`).
 """
 
 from __future__ import annotations
@@ -39,7 +40,6 @@ __all__ = [
     "grid_points",
     "point_seed",
     "study",
-    "plot_study",
 ]
 
 #: Columns of ``study.csv`` taken from each point's scores (dotted paths).
@@ -275,38 +275,7 @@ def study(
     )  # fmt: skip
     result = StudyResult(axes=grid_axes, rows=rows, files=files)
     if plots:
+        from .plots import plot_study
+
         files.update(plot_study(result, out))
     return result
-
-
-def plot_study(result: StudyResult, outdir: str | os.PathLike[str]) -> dict[str, Path]:
-    """``study_<key>.png`` per varied key: F1, coverage and sigma against its values."""
-    from .defaults import PAPER_SIGMA_MM
-    from .plots import _pyplot, _save
-
-    plt = _pyplot()
-    files: dict[str, Path] = {}
-    panels = (("map.f1", "F1"), ("map.coverage", "coverage"), ("range.sigma_mm", "sigma (mm)"))
-    for key, values in result.axes.items():
-        labels = [_label(v) for v in values]
-        numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
-        xs = [float(v) for v in values] if numeric else list(range(len(values)))
-        fig, axs = plt.subplots(1, 3, figsize=(13, 3.8))
-        for ax, (metric, name) in zip(axs, panels, strict=True):
-            means = []
-            for x, lab in zip(xs, labels, strict=True):
-                ys = [r[metric] for r in result.rows if r[key] == lab and r[metric] is not None]
-                ax.plot([x] * len(ys), ys, "o", color="tab:blue", alpha=0.5, markersize=4)
-                means.append(float(np.mean(ys)) if ys else np.nan)
-            ax.plot(xs, means, "-", color="k", label="mean over other keys")
-            if metric == "range.sigma_mm":
-                ax.axhline(PAPER_SIGMA_MM, color="tab:red", linestyle="--", label="paper 1.7 mm")
-            ax.set_xticks(xs, labels, rotation=30 if not numeric else 0)
-            ax.set_xlabel(key)
-            ax.set_ylabel(name)
-            ax.legend(fontsize=7)
-        fig.suptitle(f"study: scores against {key}")
-        safe = re.sub(r"[^A-Za-z0-9_.-]+", "_", key)
-        files[f"plot:{key}"] = _save(fig, Path(outdir) / f"study_{safe}.png")
-        plt.close(fig)
-    return files

@@ -30,7 +30,7 @@ def _simulate(args: argparse.Namespace) -> int:
 
 
 def _plot_ascan(args: argparse.Namespace) -> int:
-    from eval.signal_plots import plot_ascan
+    from eval.plots import plot_ascan
 
     plot_ascan(args.dataset, args.output, pose=args.pose, arrangement=args.arrangement)
     print(f"wrote {args.output}")
@@ -38,7 +38,7 @@ def _plot_ascan(args: argparse.Namespace) -> int:
 
 
 def _plot_bscan(args: argparse.Namespace) -> int:
-    from eval.signal_plots import plot_bscan
+    from eval.plots import plot_bscan
 
     plot_bscan(args.dataset, args.output, arrangement=args.arrangement, receiver=args.receiver)
     print(f"wrote {args.output}")
@@ -48,7 +48,8 @@ def _plot_bscan(args: argparse.Namespace) -> int:
 def _sweep(args: argparse.Namespace) -> int:
     import scenarios
     from eval.errors import EvalInputError
-    from gwsim.sweep import frequency_sweep, parse_range, plot_sweep
+    from gwsim.plots import plot_sweep
+    from gwsim.sweep import frequency_sweep, parse_range
 
     s = scenarios.load(args.scenario, overrides_from(args))
     try:

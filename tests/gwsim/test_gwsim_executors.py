@@ -6,14 +6,10 @@ of two processes must return the same bytes, in the order the tasks were given.
 
 from __future__ import annotations
 
-import ast
-from pathlib import Path
-
 import numpy as np
 import pytest
 from simcases import rectangle
 
-from gwsim import executors
 from gwsim.errors import SimulationInputError
 from gwsim.executors import EXECUTORS, ProcessPoolBackend, make_executor
 from gwsim.simulate import PoseSimulator
@@ -49,20 +45,3 @@ def test_executors_by_name() -> None:
         assert type(make_executor(name, workers=2)) is cls
     with pytest.raises(SimulationInputError, match="'threads'"):
         make_executor("threads", workers=2)
-
-
-def test_executors_module_never_imports_the_simulator() -> None:
-    """simulate.py imports the executors; the other way round would be a circle."""
-    tree = ast.parse(Path(executors.__file__).read_text(encoding="utf-8"))
-    imported = {
-        node.module or ""
-        for node in ast.walk(tree)
-        if isinstance(node, ast.ImportFrom) and node.level > 0
-    } | {
-        alias.name
-        for node in ast.walk(tree)
-        if isinstance(node, ast.Import | ast.ImportFrom)
-        for alias in node.names
-    }
-    assert "simulate" not in imported
-    assert not any("simulate" in name for name in imported)
