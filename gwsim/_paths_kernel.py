@@ -288,14 +288,8 @@ def _validate(seg, weld, chain_seg, chain_img, k, rx, ry, hits, c_seg, c_ang, c_
 
 
 @njit(cache=True)
-def _grow_f(a, cap):
-    b = np.empty((cap, a.shape[1]), dtype=a.dtype)
-    b[: a.shape[0]] = a
-    return b
-
-
-@njit(cache=True)
-def _grow_i(a, cap):
+def _grow_rows(a, cap):
+    """Copy of the 2D array ``a`` (any dtype) with room for ``cap`` rows."""
     b = np.empty((cap, a.shape[1]), dtype=a.dtype)
     b[: a.shape[0]] = a
     return b
@@ -303,6 +297,7 @@ def _grow_i(a, cap):
 
 @njit(cache=True)
 def _grow_1(a, cap):
+    """Copy of the 1D array ``a`` (any dtype) with room for ``cap`` elements."""
     b = np.empty(cap, dtype=a.dtype)
     b[: a.shape[0]] = a
     return b
@@ -313,8 +308,8 @@ def _room_paths(P_i, P_f, C_s, C_a, npth, ncr, kcr):
     """Path and crossing arrays with room for one more path and kcr crossings (grown by
     doubling)."""
     if npth == P_i.shape[0]:
-        P_i = _grow_i(P_i, 2 * npth)
-        P_f = _grow_f(P_f, 2 * npth)
+        P_i = _grow_rows(P_i, 2 * npth)
+        P_f = _grow_rows(P_f, 2 * npth)
     if ncr + kcr > C_s.shape[0]:
         C_s = _grow_1(C_s, 2 * (ncr + kcr))
         C_a = _grow_1(C_a, 2 * (ncr + kcr))
@@ -332,19 +327,9 @@ def _room(P_i, P_f, R_s, R_a, C_s, C_a, npth, nref, kref, ncr, kcr):
 
 
 @njit(cache=True)
-def _put_i(P, k, a0, a1, a2, a3, a4, a5, a6, a7):
-    P[k, 0] = a0
-    P[k, 1] = a1
-    P[k, 2] = a2
-    P[k, 3] = a3
-    P[k, 4] = a4
-    P[k, 5] = a5
-    P[k, 6] = a6
-    P[k, 7] = a7
-
-
-@njit(cache=True)
-def _put_f(P, k, a0, a1, a2, a3, a4, a5, a6, a7):
+def _put_row(P, k, a0, a1, a2, a3, a4, a5, a6, a7):
+    """Row ``k`` of the 8-column path table ``P`` (``p_int`` or ``p_flt``, see
+    :func:`trace_kernel`) set to ``a0 .. a7``."""
     P[k, 0] = a0
     P[k, 1] = a1
     P[k, 2] = a2
@@ -424,8 +409,8 @@ def _push_children(
             continue
         if nnodes == nf.shape[0]:
             cap = 2 * nf.shape[0]
-            nf = _grow_f(nf, cap)
-            ni = _grow_i(ni, cap)
+            nf = _grow_rows(nf, cap)
+            ni = _grow_rows(ni, cap)
             st2 = np.empty(cap, dtype=np.int64)
             st2[:sp] = stack[:sp]
             stack = st2
@@ -500,8 +485,8 @@ def trace_kernel(seg, weld, vtx, vtx_face, vtx_n, src, rec, max_order, max_lengt
         nc = _leg_crossings(seg, weld, sx, sy, rx, ry, -1, -1, c_seg, c_ang, 0)
         ang = np.arctan2(ry - sy, rx - sx)
         P_i, P_f, R_s, R_a, C_s, C_a = _room(P_i, P_f, R_s, R_a, C_s, C_a, npth, nref, 0, ncr, nc)
-        _put_i(P_i, npth, r, 0, 0, nref, 0, ncr, nc, -1)
-        _put_f(P_f, npth, length, ang, ang, np.nan, np.nan, np.nan, np.nan, np.nan)
+        _put_row(P_i, npth, r, 0, 0, nref, 0, ncr, nc, -1)
+        _put_row(P_f, npth, length, ang, ang, np.nan, np.nan, np.nan, np.nan, np.nan)
         npth += 1
         C_s[ncr : ncr + nc] = c_seg[:nc]
         C_a[ncr : ncr + nc] = c_ang[:nc]
@@ -541,8 +526,8 @@ def trace_kernel(seg, weld, vtx, vtx_face, vtx_n, src, rec, max_order, max_lengt
                 P_i, P_f, R_s, R_a, C_s, C_a = _room(
                     P_i, P_f, R_s, R_a, C_s, C_a, npth, nref, 2, ncr, nc
                 )
-                _put_i(P_i, npth, r, 2, 0, nref, 2, ncr, nc, v)
-                _put_f(
+                _put_row(P_i, npth, r, 2, 0, nref, 2, ncr, nc, v)
+                _put_row(
                     P_f,
                     npth,
                     r_in + r_out,
@@ -658,8 +643,8 @@ def trace_kernel(seg, weld, vtx, vtx_face, vtx_n, src, rec, max_order, max_lengt
                 P_i, P_f, R_s, R_a, C_s, C_a = _room(
                     P_i, P_f, R_s, R_a, C_s, C_a, npth, nref, depth, ncr, nc
                 )
-                _put_i(P_i, npth, r, 1, depth, nref, depth, ncr, nc, -1)
-                _put_f(
+                _put_row(P_i, npth, r, 1, depth, nref, depth, ncr, nc, -1)
+                _put_row(
                     P_f,
                     npth,
                     length,
