@@ -73,6 +73,8 @@ Units: metres, radians, seconds.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
@@ -85,6 +87,7 @@ from ._paths_kernel import (
 )
 
 __all__ = [
+    "Conversion",
     "conversion_coefficient",
     "converted_pair_terms",
     "s0_to_sh0",
@@ -93,6 +96,37 @@ __all__ = [
     "stationary_path",
     "trace_conversions",
 ]
+
+
+@dataclass(frozen=True, slots=True)
+class Conversion:
+    """Central ray of an SH0 -> S0 -> SH0 converted path (:mod:`gwsim.conversion`).
+
+    Attributes
+    ----------
+    p1 : float
+        Signed sine of the SH0 ray at the first edge (P1) along its direction (p0 -> p1),
+        dimensionless.
+    q2 : float
+        Signed sine of the S0 ray at the second edge (P2) along its direction, likewise.
+    l1, l2, l3 : float, m
+        Leg lengths: SH0 source -> P1, S0 P1 -> P2, SH0 P2 -> receiver.
+    spreading : float, m
+        2D spreading length in SH0 units (:func:`gwsim.conversion.spreading_length`).
+    """
+
+    p1: float
+    q2: float
+    l1: float
+    l2: float
+    l3: float
+    spreading: float
+
+    @property
+    def geometric_length(self) -> float:
+        """Length of the three legs, ``l1 + l2 + l3``, m (what attenuation acts on)."""
+        return self.l1 + self.l2 + self.l3
+
 
 #: Newton iterations of :func:`stationary_path` (quadratic convergence: ~5-8 are used).
 MAX_ITER = 60
@@ -484,14 +518,12 @@ def _pair_terms_kernel(
     return amp, dist, s_tx, s_rx, fres
 
 
-def _unfold(
-    departure: float, conv: tuple[float, float, float, float, float, float], a: float
-) -> tuple[NDArray[np.float64], ...]:
+def _unfold(departure: float, conv: Conversion, a: float) -> tuple[NDArray[np.float64], ...]:
     """Central ray of a converted path rebuilt from its RayPath fields, source at 0.
 
     Returns (P1, e_a, P2, e_b, R): the conversion points, the edge directions (plate on
     their left: the SH0 ray arrives from the plate side) and the receiver."""
-    p1, q2, l1, l2, l3, _ = conv
+    p1, q2, l1, l2, l3 = conv.p1, conv.q2, conv.l1, conv.l2, conv.l3
 
     def rot(v: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.array([-v[1], v[0]])
@@ -510,7 +542,7 @@ def _unfold(
 
 def converted_pair_terms(
     departure: float,
-    conv: tuple[float, float, float, float, float, float],
+    conv: Conversion,
     sensor_angle: float,
     *,
     wavelength: float,

@@ -41,6 +41,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Literal, get_args
 
 import numpy as np
 from numpy.typing import NDArray
@@ -49,12 +50,10 @@ import scenarios
 from scenarios import Reflectors, Scenario
 
 from ._paths_kernel import trace_kernel
-from .conversion import trace_conversions
+from .conversion import Conversion, trace_conversions
 from .errors import SimulationInputError
 
-__all__ = ["PathGeometry", "RayPath", "trace_paths"]
-
-_KINDS = ("direct", "reflection", "diffraction", "conversion")
+__all__ = ["Conversion", "Diffraction", "PathGeometry", "PathKind", "RayPath", "trace_paths"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -162,13 +161,51 @@ class PathGeometry:
         return len(self.segments)
 
 
+#: What a path does between source and receiver (see :class:`RayPath`).
+PathKind = Literal["direct", "reflection", "diffraction", "conversion"]
+
+#: Path kinds by the kernel's kind code (0 direct, 1 reflection, 2 diffraction).
+_KINDS: tuple[PathKind, ...] = get_args(PathKind)
+
+
+@dataclass(frozen=True, slots=True)
+class Diffraction:
+    """UTD wedge of a diffraction path (Kouyoumjian & Pathak 1974, Proc. IEEE 62(11)).
+
+    The wedge is the void (hole or outside) at the vertex; the medium (plate) fills the
+    exterior angle ``wedge_n * pi`` (1 < n <= 2; 1.5 for a square hole corner). The 0-face
+    is the boundary segment leaving the vertex (plate on its left), the n-face the one
+    arriving.
+
+    Attributes
+    ----------
+    phi_in : float, rad
+        UTD phi': angle from the 0-face to the direction vertex -> source,
+        counter-clockwise (through the plate), in (0, n pi).
+    phi_out : float, rad
+        UTD phi: angle from the 0-face to the direction vertex -> receiver, likewise.
+    wedge_n : float
+        Wedge index n, dimensionless.
+    r_in : float, m
+        |source - vertex| (UTD s').
+    r_out : float, m
+        |receiver - vertex| (UTD s).
+    """
+
+    phi_in: float
+    phi_out: float
+    wedge_n: float
+    r_in: float
+    r_out: float
+
+
 @dataclass(frozen=True)
 class RayPath:
     """One geometric ray path from the source to a receiver.
 
     Attributes
     ----------
-    kind : str
+    kind : PathKind
         "direct" (order 0), "reflection", "diffraction" or "conversion" (SH0 -> S0 at
         the first reflector, S0 -> SH0 at the second, :mod:`gwsim.conversion`).
     order : int
@@ -184,7 +221,7 @@ class RayPath:
         direction the wave travels, not the direction it comes from).
     reflectors : tuple of int
         Reflector ids reflected from, in order. For diffraction: (0-face id, n-face id) of
-        the wedge (see ``diffraction``).
+        the wedge (see :class:`Diffraction`).
     incidence : tuple of float
         Angle of incidence from the reflector normal, rad in [0, pi/2], per reflection;
         empty for direct and diffraction paths; for conversion (SH0 angle theta1 at the
@@ -194,24 +231,13 @@ class RayPath:
     crossings : tuple of (int, float)
         (weld reflector id, incidence angle from the weld normal in rad) for every weld
         segment crossed, in order along the path (T factor).
-    diffraction : (phi_in, phi_out, wedge_n, r_in, r_out) or None
-        UTD wedge parameters (Kouyoumjian & Pathak 1974, Proc. IEEE 62(11)) for
-        diffraction paths. The wedge is the void (hole or outside) at the vertex; the
-        medium (plate) fills the exterior angle ``wedge_n * pi`` (1 < n <= 2; 1.5 for a
-        square hole corner). The 0-face is the boundary segment leaving the vertex (plate
-        on its left), the n-face the one arriving. ``phi_in`` (UTD phi') is the angle
-        from the 0-face to the direction vertex -> source, ``phi_out`` (UTD phi) to the
-        direction vertex -> receiver, both counter-clockwise (through the plate), in
-        (0, n pi). ``r_in`` = |source - vertex| (s'), ``r_out`` = |receiver - vertex| (s),
-        m.
-    conversion : (p1, q2, l1, l2, l3, spreading) or None
-        Converted paths: signed sines of the SH0 ray at the first edge and of the S0 ray
-        at the second along the edge directions (p0 -> p1), the three leg lengths (SH0,
-        S0, SH0; m) and the 2D spreading length in SH0 units (m), see
-        :mod:`gwsim.conversion`.
+    diffraction : Diffraction or None
+        The UTD wedge of a diffraction path; None for the other kinds.
+    conversion : Conversion or None
+        The central converted ray of a conversion path; None for the other kinds.
     """
 
-    kind: str
+    kind: PathKind
     order: int
     length: float
     departure: float
@@ -220,11 +246,8 @@ class RayPath:
     incidence: tuple[float, ...] = ()
     weld_reflections: tuple[bool, ...] = ()
     crossings: tuple[tuple[int, float], ...] = ()
-    diffraction: tuple[float, float, float, float, float] | None = None
-    conversion: tuple[float, float, float, float, float, float] | None = None
-
-
-_FIELDS = tuple(f for f in RayPath.__dataclass_fields__)
+    diffraction: Diffraction | None = None
+    conversion: Conversion | None = None
 
 
 def _ray_path(fields: dict[str, object]) -> RayPath:
@@ -237,6 +260,18 @@ def _ray_path(fields: dict[str, object]) -> RayPath:
     obj = object.__new__(RayPath)
     object.__setattr__(obj, "__dict__", fields)
     return obj
+
+
+def _diffraction(pf: list[float]) -> Diffraction:
+    """The wedge of one diffraction path from its row of the kernel's ``p_flt``
+    (:func:`gwsim._paths_kernel.trace_kernel`)."""
+    return Diffraction(phi_in=pf[3], phi_out=pf[4], wedge_n=pf[5], r_in=pf[6], r_out=pf[7])
+
+
+def _conversion(pf: list[float]) -> Conversion:
+    """The central converted ray from its row of ``p_flt`` of
+    :func:`gwsim.conversion.trace_conversions`."""
+    return Conversion(p1=pf[3], q2=pf[4], l1=pf[5], l2=pf[6], l3=pf[7], spreading=pf[8])
 
 
 def trace_paths(
@@ -329,7 +364,7 @@ def trace_paths(
                     "crossings": tuple(zip(c_ids[c0 : c0 + nc], c_ang_l[c0 : c0 + nc], strict=True))
                     if nc
                     else (),
-                    "diffraction": (pf[3], pf[4], pf[5], pf[6], pf[7]) if is_diff else None,
+                    "diffraction": _diffraction(pf) if is_diff else None,
                     "conversion": None,
                 }
             )
@@ -377,7 +412,7 @@ def _add_conversions(
                         zip(c_ids[c0 : c0 + nc], c_ang_l[c0 : c0 + nc], strict=True)
                     ),
                     "diffraction": None,
-                    "conversion": (pf[3], pf[4], pf[5], pf[6], pf[7], pf[8]),
+                    "conversion": _conversion(pf),
                 }
             )
         )

@@ -110,6 +110,29 @@ class ModeBand:
     green: NDArray[np.complex128] = field(default_factory=lambda: np.zeros(0, np.complex128))
 
 
+@dataclass(frozen=True)
+class _Wedges:
+    """The :class:`gwsim.paths.Diffraction` fields of several paths as arrays."""
+
+    phi_in: NDArray[np.float64]
+    phi_out: NDArray[np.float64]
+    r_in: NDArray[np.float64]
+    r_out: NDArray[np.float64]
+
+
+def _wedges(paths: Sequence[RayPath]) -> _Wedges:
+    """Wedge angles (rad) and leg lengths (m) of diffraction paths, one row per path."""
+    ds = [p.diffraction for p in paths if p.diffraction is not None]
+    if len(ds) != len(paths):
+        raise ValueError("_wedges takes diffraction paths only")
+    return _Wedges(
+        phi_in=np.array([d.phi_in for d in ds], dtype=np.float64),
+        phi_out=np.array([d.phi_out for d in ds], dtype=np.float64),
+        r_in=np.array([d.r_in for d in ds], dtype=np.float64),
+        r_out=np.array([d.r_out for d in ds], dtype=np.float64),
+    )
+
+
 class Synthesizer:
     """Builds A-scans of one scenario from lists of :class:`gwsim.paths.RayPath`.
 
@@ -338,8 +361,8 @@ class Synthesizer:
                 c = w if c is None else c * w
             if c is not None:
                 freq_dep[i] = c
-            if p.kind == "diffraction" and p.diffraction is not None:
-                diffracted.setdefault(p.diffraction[2], []).append(i)
+            if p.diffraction is not None:
+                diffracted.setdefault(p.diffraction.wedge_n, []).append(i)
             if p.kind == "direct":
                 # exact coupling of the two footprints (a dummy unit pair in ``pairs``)
                 off = (float(L[i] * np.cos(dep[i])), float(L[i] * np.sin(dep[i])))
@@ -352,9 +375,14 @@ class Synthesizer:
         if no_conversion:  # (an SH0 converted path's coefficient is in its pair terms)
             scalar[np.asarray(no_conversion)] = 0.0
         for wedge_n, idx in diffracted.items():
-            g = np.array([paths[i].diffraction for i in idx], dtype=np.float64)
+            wedges = _wedges([paths[i] for i in idx])
             d = wedge_diffraction(
-                g[:, 0:1], g[:, 1:2], wedge_n, mode.k[None, :], g[:, 3:4], g[:, 4:5]
+                wedges.phi_in[:, None],
+                wedges.phi_out[:, None],
+                wedge_n,
+                mode.k[None, :],
+                wedges.r_in[:, None],
+                wedges.r_out[:, None],
             )
             for j, i in enumerate(idx):
                 freq_dep[i] = d[j] if i not in freq_dep else freq_dep[i] * d[j]
@@ -365,7 +393,7 @@ class Synthesizer:
             rows[j] = freq_dep[i]
         # attenuation per metre of path (a converted path: its geometric length)
         geo = np.array(
-            [sum(p.conversion[2:5]) if p.conversion is not None else p.length for p in paths],
+            [p.length if p.conversion is None else p.conversion.geometric_length for p in paths],
             dtype=np.float64,
         )
         weight = np.exp(-self._att_np_per_m * geo)  # spreading is in the pair amplitudes
@@ -390,14 +418,16 @@ class Synthesizer:
         w, p_, a_ = t.wavelength, t.periods, t.aperture
         out = pair_terms(L, dep, arr, order, wavelength=w, periods=p_, aperture=a_)
         fields_ = [np.array(a) for a in (out.amp, out.dist, out.sin_tx, out.sin_rx, out.fresnel)]
-        conv = [i for i, p in enumerate(paths) if p.conversion is not None]
+        conv = [
+            (i, p.departure, p.conversion) for i, p in enumerate(paths) if p.conversion is not None
+        ]
         if conv:
             # one converted ray per pair of line forces, coefficients included
             a_s0 = s0_velocity(1.0, self.scenario.material.poisson_ratio)
-            for i in conv:
+            for i, departure, central in conv:
                 terms = converted_pair_terms(
-                    paths[i].departure,
-                    paths[i].conversion,  # type: ignore[arg-type]
+                    departure,
+                    central,
                     sensor_angle,
                     wavelength=w,
                     periods=p_,
@@ -406,11 +436,11 @@ class Synthesizer:
                 )
                 for f_, v in zip(fields_, terms, strict=True):
                     f_[i] = v
-        dif = [i for i, p in enumerate(paths) if p.kind == "diffraction" and p.diffraction]
+        dif = [i for i, p in enumerate(paths) if p.diffraction is not None]
         if dif:
-            g = np.array([paths[i].diffraction for i in dif], dtype=np.float64)
+            wedges = _wedges([paths[i] for i in dif])
             legs = leg_pair_terms(
-                g[:, 3], dep[dif], g[:, 4], arr[dif], wavelength=w, periods=p_, aperture=a_
+                wedges.r_in, dep[dif], wedges.r_out, arr[dif], wavelength=w, periods=p_, aperture=a_
             )
             for f_, v in zip(
                 fields_, (legs.amp, legs.dist, legs.sin_tx, legs.sin_rx, legs.fresnel), strict=True

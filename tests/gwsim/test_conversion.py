@@ -198,7 +198,8 @@ def test_no_converted_ray_beyond_critical() -> None:
     assert not [p for p in conv if p.reflectors[0] == 2]
     assert [p for p in conv if p.reflectors[0] == 1]
     for p in conv:
-        assert abs(A * p.conversion[0]) < 1.0  # S0 propagates at P1
+        assert p.conversion is not None
+        assert abs(A * p.conversion.p1) < 1.0  # S0 propagates at P1
     p1, _, res = conversion.stationary_path(s, r, g.segments[2], g.segments[3], A)
     assert res < 1e-9 and p1[1] < 0.9
     d = (p1 - s) / np.hypot(*(p1 - s))
@@ -220,7 +221,10 @@ def test_tracer_both_orders_and_validity() -> None:
         assert res < 1e-9
         l1, l2, l3 = np.hypot(*(p1 - s)), np.hypot(*(p2 - p1)), np.hypot(*(r - p2))
         assert p.length == pytest.approx(l1 + l2 / A + l3, abs=1e-12)
-        np.testing.assert_allclose(p.conversion[2:5], (l1, l2, l3), atol=1e-12)
+        c = p.conversion
+        assert c is not None and p.diffraction is None
+        np.testing.assert_allclose((c.l1, c.l2, c.l3), (l1, l2, l3), atol=1e-12)
+        assert c.geometric_length == pytest.approx(l1 + l2 + l3, abs=1e-12)
         assert p.order == 2
     lengths = [p.length for p in out]
     assert lengths == sorted(lengths)

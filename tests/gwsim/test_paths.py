@@ -277,8 +277,9 @@ def test_diffraction_vertices_and_angles() -> None:
     p = diff[0]
     v = np.array([0.9, 0.4])
     assert p.length == pytest.approx(np.linalg.norm(v - s) + np.linalg.norm(r - v))
-    assert p.order == 0 and p.diffraction is not None
-    phi_in, phi_out, n, r_in, r_out = p.diffraction
+    assert p.order == 0 and p.diffraction is not None and p.conversion is None
+    w = p.diffraction
+    phi_in, phi_out, n, r_in, r_out = w.phi_in, w.phi_out, w.wedge_n, w.r_in, w.r_out
     # the hole ring runs clockwise, ... -> (0.9, 0.4) -> (0.9, 0.6) -> ..., so at this
     # vertex the 0-face (leaving) points +y; angles run counter-clockwise from it.
     a_s = math.atan2(s[1] - v[1], s[0] - v[0])
@@ -295,6 +296,27 @@ def test_diffraction_vertices_and_angles() -> None:
         0
     ]
     assert [p.kind for p in none] == ["direct"]
+
+
+def test_records_match_kind() -> None:
+    """Each path carries the record of its kind and no other: a Diffraction for the
+    vertex paths, a Conversion for the converted ones (immutable), none otherwise."""
+    import dataclasses
+    import typing
+
+    from gwsim.paths import Conversion, Diffraction, PathKind
+
+    g = PathGeometry.from_polygon(RECT, holes=[HOLE])
+    s, r = np.array([0.5, 0.5]), np.array([[1.5, 0.2], [0.3, 0.8]])
+    out = trace_paths(g, s, r, max_order=2, max_length=np.inf, s0_ratio=1.7)
+    paths = [p for pr in out for p in pr]
+    assert {p.kind for p in paths} == set(typing.get_args(PathKind))
+    for p in paths:
+        assert isinstance(p.diffraction, Diffraction) == (p.kind == "diffraction")
+        assert isinstance(p.conversion, Conversion) == (p.kind == "conversion")
+    w = next(p.diffraction for p in paths if p.diffraction is not None)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        w.wedge_n = 2.0  # type: ignore[misc]
 
 
 def test_l_plate_shadow() -> None:
