@@ -76,7 +76,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, vectorize
 from numpy.typing import ArrayLike, NDArray
 
 from ._paths_kernel import (
@@ -195,6 +195,28 @@ def conversion_coefficient(p1: ArrayLike, q2: ArrayLike, a: float) -> NDArray[np
     return np.asarray(sh0_to_s0(p1, a) * s0_to_sh0(q2, a))
 
 
+@vectorize(["float64(" + ", ".join(["float64"] * 8) + ")"], cache=True)
+def _spreading(l1, l2, l3, cos2_t1, cos2_i1, cos2_i2, cos2_t2, a):
+    """The spreading length ``L_s`` (m, SH0 units) from the legs and the squared cosines.
+
+    The one form of the formula of the module docstring, a ufunc that the numba kernels
+    call on scalars. ``l1, l2, l3`` in m; ``cos2_t1, cos2_i1`` the squared cosines of the
+    SH0 and S0 angles at P1, ``cos2_i2, cos2_t2`` of the S0 and SH0 angles at P2
+    (dimensionless); ``a = c_S0/c_T``. Each caller squares the cosines it has (the pair
+    kernel its square roots), so each keeps the rounding of its own inputs.
+    """
+    return l1 + l2 * a * cos2_t1 / cos2_i1 + l3 * cos2_t1 * cos2_i2 / (cos2_i1 * cos2_t2)
+
+
+@vectorize(["float64(" + ", ".join(["float64"] * 6) + ")"], cache=True)
+def _spreading_from_sines(l1, l2, l3, p1, q2, a):
+    """:func:`_spreading` from the sines ``p1 = sin(theta1)`` and ``q2 = sin(i2)`` (Snell:
+    ``sin(i1) = a p1``, ``sin(theta2) = q2 / a``)."""
+    return _spreading(
+        l1, l2, l3, 1.0 - p1**2, 1.0 - (a * p1) ** 2, 1.0 - q2**2, 1.0 - (q2 / a) ** 2, a
+    )
+
+
 def spreading_length(
     l1: ArrayLike, l2: ArrayLike, l3: ArrayLike, p1: ArrayLike, q2: ArrayLike, a: float
 ) -> NDArray[np.float64]:
@@ -209,17 +231,7 @@ def spreading_length(
     a : float
         ``c_S0 / c_T``.
     """
-    s1 = np.asarray(p1, dtype=np.float64)
-    s2 = np.asarray(q2, dtype=np.float64)
-    c_t1 = 1.0 - s1**2
-    c_i1 = 1.0 - (a * s1) ** 2
-    c_i2 = 1.0 - s2**2
-    c_t2 = 1.0 - (s2 / a) ** 2
-    return np.asarray(
-        np.asarray(l1)
-        + np.asarray(l2) * a * c_t1 / c_i1
-        + np.asarray(l3) * c_t1 * c_i2 / (c_i1 * c_t2)
-    )
+    return np.asarray(_spreading_from_sines(l1, l2, l3, p1, q2, float(a)), dtype=np.float64)
 
 
 # ---- stationary path (numba) ---------------------------------------------------------------
@@ -373,11 +385,7 @@ def trace_conversions(seg, weld, src, rec, max_length, a):
                 q2 = ((qx - px) * ebx + (qy - py) * eby) / l2
                 if abs(a * p1) >= 1.0:
                     continue
-                c_t1 = 1.0 - p1 * p1
-                c_i1 = 1.0 - (a * p1) ** 2
-                c_i2 = 1.0 - q2 * q2
-                c_t2 = 1.0 - (q2 * n2) ** 2
-                ls = l1 + l2 * a * c_t1 / c_i1 + l3 * c_t1 * c_i2 / (c_i1 * c_t2)
+                ls = _spreading_from_sines(l1, l2, l3, p1, q2, a)
                 nc = _leg_crossings(seg, weld, sx, sy, px, py, -1, ia, c_seg, c_ang, 0)
                 nc = _leg_crossings(seg, weld, qx, qy, rx, ry, ib, -1, c_seg, c_ang, nc)
                 P_i, P_f, C_s, C_a = _room_paths(P_i, P_f, C_s, C_a, npth, ncr, nc)
@@ -500,11 +508,7 @@ def _pair_terms_kernel(
             c_i2 = np.sqrt(1.0 - q2 * q2)
             den2 = (1.0 - 2.0 * pb * pb) ** 2 + 4.0 * pb * pb * c_i2 * c_t2 / a
             r2 = -4.0 * pb * c_i2 * (1.0 - 2.0 * pb * pb) / den2
-            ls = (
-                l1
-                + l2 * a * (c_t1 * c_t1) / (c_i1 * c_i1)
-                + l3 * (c_t1 * c_t1) * (c_i2 * c_i2) / ((c_i1 * c_i1) * (c_t2 * c_t2))
-            )
+            ls = _spreading(l1, l2, l3, c_t1 * c_t1, c_i1 * c_i1, c_i2 * c_i2, c_t2 * c_t2, a)
             c_tx = dx * ux + dy * uy
             c_rx = ax_ * ux + ay_ * uy
             sign = 1.0 if (m + k) % 2 == 0 else -1.0

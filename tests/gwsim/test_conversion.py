@@ -225,6 +225,8 @@ def test_tracer_both_orders_and_validity() -> None:
         assert c is not None and p.diffraction is None
         np.testing.assert_allclose((c.l1, c.l2, c.l3), (l1, l2, l3), atol=1e-12)
         assert c.geometric_length == pytest.approx(l1 + l2 + l3, abs=1e-12)
+        # the spreading the tracer records is the public formula's at its own angles
+        assert c.spreading == conversion.spreading_length(c.l1, c.l2, c.l3, c.p1, c.q2, A)
         assert p.order == 2
     lengths = [p.length for p in out]
     assert lengths == sorted(lengths)
