@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import scenarios
+from gwcore.frames import beam_angles, sensor_to_world
 from scenarios import Scenario
 
 from . import errors_model
@@ -68,6 +69,42 @@ class PoseResult:
         return PoseResult(self.index, self.ascan[:0], self.arrivals, encode_chunk(self.ascan))
 
 
+def _append_truth_rows(
+    cols: dict[str, list[Any]],
+    where: tuple[int, int, int],
+    rows: list[tuple[str, RayPath, float, float]],
+    gain: float,
+) -> None:
+    """Append one receiver's arrivals (:meth:`Synthesizer.ascan` rows: mode, path, time s,
+    amplitude) to the ``truth/arrivals`` columns; ``where`` is (pose, arrangement,
+    receiver), ``gain`` the receiver's coupling factor (dimensionless)."""
+    pose, arrangement, receiver = where
+    for mode, p, t, amp in rows:
+        cols["pose"].append(pose)
+        cols["arrangement"].append(arrangement)
+        cols["receiver"].append(receiver)
+        cols["mode"].append(mode)
+        cols["kind"].append(p.kind)
+        cols["order"].append(p.order)
+        cols["time"].append(t)
+        cols["amplitude"].append(amp * gain)
+        cols["path_length"].append(p.length)
+        cols["reflectors"].append(" ".join(str(i) for i in p.reflectors))
+
+
+def _truth_columns(cols: dict[str, list[Any]]) -> dict[str, NDArray[Any]]:
+    """The collected arrival columns as arrays: strings as object arrays, the others in
+    their :data:`gwsim.dataset.ARRIVAL_COLUMNS` dtype."""
+    return {
+        k: (
+            np.array(v, dtype=object)
+            if k in ("mode", "kind", "reflectors")
+            else np.asarray(v, dtype=ARRIVAL_COLUMNS[k])
+        )
+        for k, v in cols.items()
+    }
+
+
 class PoseSimulator:
     """Everything needed to simulate the poses of one scenario (built once per worker)."""
 
@@ -98,19 +135,29 @@ class PoseSimulator:
         self.coherent: NDArray[np.float64] | None = None
         self._realised: int | None = None
 
-    def _world(
-        self, pose: NDArray[np.float64], angle: float, offset: NDArray[np.float64]
-    ) -> NDArray[np.float64]:
-        c, sn = np.cos(angle), np.sin(angle)
-        return pose[:2] + np.array([c * offset[0] - sn * offset[1], sn * offset[0] + c * offset[1]])
+    def sensors(
+        self, pose_index: int, arrangement_index: int
+    ) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
+        """Beam angle (rad), generator (2,) and receivers (R, 2) in world (m) at one true
+        pose and arrangement: where the waves are sent from and received.
+
+        The true offsets are turned by the beam angle (:func:`gwcore.frames.sensor_to_world`
+        about the origin) and then moved to the pose. That order of the two additions is the
+        one the datasets were made with; ``sensor_to_world`` at the pose adds them in the
+        other order, which differs in the last bit.
+        """
+        true = self.true_poses if self.true_poses is not None else self.poses
+        pose = true[pose_index : pose_index + 1]
+        arrangement = self.arrangements[arrangement_index : arrangement_index + 1]
+        heading_only = np.array([[0.0, 0.0, pose[0, 2]]])
+        offsets = np.vstack([self.true_generator, self.true_receivers])
+        turned = np.array([sensor_to_world(heading_only, arrangement, o)[0, 0] for o in offsets])
+        world = pose[0, :2] + turned
+        return float(beam_angles(pose, arrangement)[0, 0]), world[0], world[1:]
 
     def trace(self, pose_index: int, arrangement_index: int) -> tuple[float, list[list[RayPath]]]:
         """Sensor angle and the ray paths to each receiver at one pose and arrangement."""
-        true = self.true_poses if self.true_poses is not None else self.poses
-        pose = true[pose_index]
-        angle = float(pose[2] + self.arrangements[arrangement_index])
-        src = self._world(pose, angle, self.true_generator)
-        rxs = np.array([self._world(pose, angle, r) for r in self.true_receivers])
+        angle, src, rxs = self.sensors(pose_index, arrangement_index)
         paths = trace_paths(
             self.geometry,
             src,
@@ -156,26 +203,8 @@ class PoseSimulator:
                 if self.coherent is not None:
                     clean = clean + self.coherent
                 out[a, r] = self.electronics.apply(clean, self.time, rng)
-                for mode, p, t, amp in rows:
-                    cols["pose"].append(index)
-                    cols["arrangement"].append(a)
-                    cols["receiver"].append(r)
-                    cols["mode"].append(mode)
-                    cols["kind"].append(p.kind)
-                    cols["order"].append(p.order)
-                    cols["time"].append(t)
-                    cols["amplitude"].append(amp * g)
-                    cols["path_length"].append(p.length)
-                    cols["reflectors"].append(" ".join(str(i) for i in p.reflectors))
-        arrivals = {
-            k: (
-                np.array(v, dtype=object)
-                if k in ("mode", "kind", "reflectors")
-                else np.asarray(v, dtype=ARRIVAL_COLUMNS[k])
-            )
-            for k, v in cols.items()
-        }
-        return PoseResult(index, out, arrivals)
+                _append_truth_rows(cols, (index, a, r), rows, g)
+        return PoseResult(index, out, _truth_columns(cols))
 
     def file_attrs(self, seed: int) -> dict[str, Any]:
         s = self.scenario

@@ -335,15 +335,14 @@ def test_synthesis_pair_sum_against_per_force_rays() -> None:
     syn = sim.synth
     mode = syn.ranging_mode
     t = s.transducer
-    pose = sim.poses[0]
     u = np.array([np.cos(angle), np.sin(angle)])
     xm = transducer.force_positions(t.wavelength, t.periods)
     sm = np.where(np.arange(xm.size) % 2 == 0, 1.0, -1.0)
     ids = list(sim.geometry.ids)
-    g0 = sim._world(pose, angle, sim.generator)
+    _, g0, receivers = sim.sensors(0, 0)
     n_checked = 0
     for r, pr in enumerate(paths):
-        rc = sim._world(pose, angle, sim.receivers[r])
+        rc = receivers[r]
         conv = [p for p in pr if p.kind == "conversion"]
         assert {(1, 2), (2, 1)} <= {p.reflectors for p in conv}  # both orders at the corner
         h = syn.path_transfer(mode, conv, angle) / (mode.gain * mode.green)[None, :]

@@ -234,3 +234,21 @@ def test_reference_is_whole_for_short_records() -> None:
     # the two FFT lengths keep slightly different bins at the band edges (below
     # BAND_LEVEL_DB = -60 dB per bin), so the records agree to 1e-4 of the reference
     assert np.allclose(sig_s[:n], sig_l[:n], atol=1e-4)
+
+
+def test_sensor_positions_are_the_frames_transform() -> None:
+    """PoseSimulator.sensors places the generator and receivers where
+    gwcore.frames.sensor_to_world does (to the last bit of the sum's order, 2.2e-16 m)
+    and reports the beam angle heading + arrangement, at turned poses of a real scan."""
+    import scenarios
+    from gwcore.frames import sensor_to_world
+
+    s = scenarios.load("paper-lab-plate-v2")
+    sim = PoseSimulator(s)
+    last_pose, last_arr = len(sim.poses) - 1, len(sim.arrangements) - 1
+    for i, a in ((0, 0), (last_pose // 2, last_arr), (last_pose, last_arr)):
+        angle, gen, rxs = sim.sensors(i, a)
+        pose, arr = sim.poses[i : i + 1], sim.arrangements[a : a + 1]
+        assert angle == sim.poses[i, 2] + sim.arrangements[a]
+        want = [sensor_to_world(pose, arr, o)[0, 0] for o in (sim.generator, *sim.receivers)]
+        np.testing.assert_allclose(np.vstack([gen, rxs]), want, rtol=0, atol=1e-15)
