@@ -73,8 +73,10 @@ Units: metres, radians, seconds.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
-from numba import njit
+from numba import njit, vectorize
 from numpy.typing import ArrayLike, NDArray
 
 from ._paths_kernel import (
@@ -85,6 +87,7 @@ from ._paths_kernel import (
 )
 
 __all__ = [
+    "Conversion",
     "conversion_coefficient",
     "converted_pair_terms",
     "s0_to_sh0",
@@ -93,6 +96,37 @@ __all__ = [
     "stationary_path",
     "trace_conversions",
 ]
+
+
+@dataclass(frozen=True, slots=True)
+class Conversion:
+    """Central ray of an SH0 -> S0 -> SH0 converted path (:mod:`gwsim.conversion`).
+
+    Attributes
+    ----------
+    p1 : float
+        Signed sine of the SH0 ray at the first edge (P1) along its direction (p0 -> p1),
+        dimensionless.
+    q2 : float
+        Signed sine of the S0 ray at the second edge (P2) along its direction, likewise.
+    l1, l2, l3 : float, m
+        Leg lengths: SH0 source -> P1, S0 P1 -> P2, SH0 P2 -> receiver.
+    spreading : float, m
+        2D spreading length in SH0 units (:func:`gwsim.conversion.spreading_length`).
+    """
+
+    p1: float
+    q2: float
+    l1: float
+    l2: float
+    l3: float
+    spreading: float
+
+    @property
+    def geometric_length(self) -> float:
+        """Length of the three legs, ``l1 + l2 + l3``, m (what attenuation acts on)."""
+        return self.l1 + self.l2 + self.l3
+
 
 #: Newton iterations of :func:`stationary_path` (quadratic convergence: ~5-8 are used).
 MAX_ITER = 60
@@ -161,6 +195,28 @@ def conversion_coefficient(p1: ArrayLike, q2: ArrayLike, a: float) -> NDArray[np
     return np.asarray(sh0_to_s0(p1, a) * s0_to_sh0(q2, a))
 
 
+@vectorize(["float64(" + ", ".join(["float64"] * 8) + ")"], cache=True)
+def _spreading(l1, l2, l3, cos2_t1, cos2_i1, cos2_i2, cos2_t2, a):
+    """The spreading length ``L_s`` (m, SH0 units) from the legs and the squared cosines.
+
+    The one form of the formula of the module docstring, a ufunc that the numba kernels
+    call on scalars. ``l1, l2, l3`` in m; ``cos2_t1, cos2_i1`` the squared cosines of the
+    SH0 and S0 angles at P1, ``cos2_i2, cos2_t2`` of the S0 and SH0 angles at P2
+    (dimensionless); ``a = c_S0/c_T``. Each caller squares the cosines it has (the pair
+    kernel its square roots), so each keeps the rounding of its own inputs.
+    """
+    return l1 + l2 * a * cos2_t1 / cos2_i1 + l3 * cos2_t1 * cos2_i2 / (cos2_i1 * cos2_t2)
+
+
+@vectorize(["float64(" + ", ".join(["float64"] * 6) + ")"], cache=True)
+def _spreading_from_sines(l1, l2, l3, p1, q2, a):
+    """:func:`_spreading` from the sines ``p1 = sin(theta1)`` and ``q2 = sin(i2)`` (Snell:
+    ``sin(i1) = a p1``, ``sin(theta2) = q2 / a``)."""
+    return _spreading(
+        l1, l2, l3, 1.0 - p1**2, 1.0 - (a * p1) ** 2, 1.0 - q2**2, 1.0 - (q2 / a) ** 2, a
+    )
+
+
 def spreading_length(
     l1: ArrayLike, l2: ArrayLike, l3: ArrayLike, p1: ArrayLike, q2: ArrayLike, a: float
 ) -> NDArray[np.float64]:
@@ -175,17 +231,7 @@ def spreading_length(
     a : float
         ``c_S0 / c_T``.
     """
-    s1 = np.asarray(p1, dtype=np.float64)
-    s2 = np.asarray(q2, dtype=np.float64)
-    c_t1 = 1.0 - s1**2
-    c_i1 = 1.0 - (a * s1) ** 2
-    c_i2 = 1.0 - s2**2
-    c_t2 = 1.0 - (s2 / a) ** 2
-    return np.asarray(
-        np.asarray(l1)
-        + np.asarray(l2) * a * c_t1 / c_i1
-        + np.asarray(l3) * c_t1 * c_i2 / (c_i1 * c_t2)
-    )
+    return np.asarray(_spreading_from_sines(l1, l2, l3, p1, q2, float(a)), dtype=np.float64)
 
 
 # ---- stationary path (numba) ---------------------------------------------------------------
@@ -339,11 +385,7 @@ def trace_conversions(seg, weld, src, rec, max_length, a):
                 q2 = ((qx - px) * ebx + (qy - py) * eby) / l2
                 if abs(a * p1) >= 1.0:
                     continue
-                c_t1 = 1.0 - p1 * p1
-                c_i1 = 1.0 - (a * p1) ** 2
-                c_i2 = 1.0 - q2 * q2
-                c_t2 = 1.0 - (q2 * n2) ** 2
-                ls = l1 + l2 * a * c_t1 / c_i1 + l3 * c_t1 * c_i2 / (c_i1 * c_t2)
+                ls = _spreading_from_sines(l1, l2, l3, p1, q2, a)
                 nc = _leg_crossings(seg, weld, sx, sy, px, py, -1, ia, c_seg, c_ang, 0)
                 nc = _leg_crossings(seg, weld, qx, qy, rx, ry, ib, -1, c_seg, c_ang, nc)
                 P_i, P_f, C_s, C_a = _room_paths(P_i, P_f, C_s, C_a, npth, ncr, nc)
@@ -466,11 +508,7 @@ def _pair_terms_kernel(
             c_i2 = np.sqrt(1.0 - q2 * q2)
             den2 = (1.0 - 2.0 * pb * pb) ** 2 + 4.0 * pb * pb * c_i2 * c_t2 / a
             r2 = -4.0 * pb * c_i2 * (1.0 - 2.0 * pb * pb) / den2
-            ls = (
-                l1
-                + l2 * a * (c_t1 * c_t1) / (c_i1 * c_i1)
-                + l3 * (c_t1 * c_t1) * (c_i2 * c_i2) / ((c_i1 * c_i1) * (c_t2 * c_t2))
-            )
+            ls = _spreading(l1, l2, l3, c_t1 * c_t1, c_i1 * c_i1, c_i2 * c_i2, c_t2 * c_t2, a)
             c_tx = dx * ux + dy * uy
             c_rx = ax_ * ux + ay_ * uy
             sign = 1.0 if (m + k) % 2 == 0 else -1.0
@@ -484,14 +522,12 @@ def _pair_terms_kernel(
     return amp, dist, s_tx, s_rx, fres
 
 
-def _unfold(
-    departure: float, conv: tuple[float, float, float, float, float, float], a: float
-) -> tuple[NDArray[np.float64], ...]:
+def _unfold(departure: float, conv: Conversion, a: float) -> tuple[NDArray[np.float64], ...]:
     """Central ray of a converted path rebuilt from its RayPath fields, source at 0.
 
     Returns (P1, e_a, P2, e_b, R): the conversion points, the edge directions (plate on
     their left: the SH0 ray arrives from the plate side) and the receiver."""
-    p1, q2, l1, l2, l3, _ = conv
+    p1, q2, l1, l2, l3 = conv.p1, conv.q2, conv.l1, conv.l2, conv.l3
 
     def rot(v: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.array([-v[1], v[0]])
@@ -510,7 +546,7 @@ def _unfold(
 
 def converted_pair_terms(
     departure: float,
-    conv: tuple[float, float, float, float, float, float],
+    conv: Conversion,
     sensor_angle: float,
     *,
     wavelength: float,
