@@ -50,6 +50,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import scenarios
+from gwcore.frames import beam_angles, sensor_to_world
 from gwsim.errors import SimulationInputError
 from gwsim.excitation import tone_burst
 from gwsim.synthesis import REFERENCE_DISTANCE
@@ -195,13 +196,12 @@ class FullWaveSimulator:
         self, pose_index: int, arrangement_index: int
     ) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
         """Sensor angle (rad), generator (2,) and receivers (n, 2) in world, m."""
-        pose = self.poses[pose_index]
-        angle = float(pose[2] + self.arrangements[arrangement_index])
-        c, s = np.cos(angle), np.sin(angle)
-        rot = np.array([[c, -s], [s, c]])
+        pose = self.poses[pose_index : pose_index + 1]
+        arr = self.arrangements[arrangement_index : arrangement_index + 1]
+        angle = float(beam_angles(pose, arr)[0, 0])
         t = self.scenario.transducer
-        gen = pose[:2] + rot @ np.asarray(t.generator, dtype=float)
-        rxs = np.array([pose[:2] + rot @ np.asarray(r, dtype=float) for r in t.receivers])
+        gen = sensor_to_world(pose, arr, t.generator)[0, 0]
+        rxs = np.array([sensor_to_world(pose, arr, r)[0, 0] for r in t.receivers])
         return angle, gen, rxs
 
     # ---- solver ------------------------------------------------------------------------
