@@ -16,7 +16,7 @@ from __future__ import annotations
 import os
 import re
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -26,7 +26,6 @@ from .truth import TrueGeometry
 
 if TYPE_CHECKING:
     from .scores import Scored
-    from .study import StudyResult
 
 __all__ = [
     "KIND_STYLE",
@@ -332,15 +331,25 @@ def plot_bscan(
 
 
 # ---- a study ---------------------------------------------------------------------------
-def plot_study(result: StudyResult, outdir: str | os.PathLike[str]) -> dict[str, Path]:
-    """``study_<key>.png`` per varied key: F1, coverage and sigma against its values."""
-    from .study import _label
+class StudyRows(Protocol):
+    """What :func:`plot_study` reads of an :class:`eval.study.StudyResult`."""
 
+    @property
+    def axes(self) -> dict[str, list[Any]]: ...
+
+    @property
+    def rows(self) -> list[dict[str, Any]]: ...
+
+    def labels(self, key: str) -> list[str]: ...
+
+
+def plot_study(result: StudyRows, outdir: str | os.PathLike[str]) -> dict[str, Path]:
+    """``study_<key>.png`` per varied key: F1, coverage and sigma against its values."""
     plt = _pyplot()
     files: dict[str, Path] = {}
     panels = (("map.f1", "F1"), ("map.coverage", "coverage"), ("range.sigma_mm", "sigma (mm)"))
     for key, values in result.axes.items():
-        labels = [_label(v) for v in values]
+        labels = result.labels(key)
         numeric = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
         xs = [float(v) for v in values] if numeric else list(range(len(values)))
         fig, axs = plt.subplots(1, 3, figsize=(13, 3.8))

@@ -185,6 +185,10 @@ class StudyResult:
     rows: list[dict[str, Any]]
     files: dict[str, Path]
 
+    def labels(self, key: str) -> list[str]:
+        """The values of axis ``key`` as the rows label them."""
+        return [_label(v) for v in self.axes[key]]
+
     def table_text(self) -> str:
         """The rows as an aligned text table of the parameters, F1, coverage and sigma."""
         cols = [*self.axes, "map.f1", "map.coverage", "range.sigma_mm", "range.bias_mm"]
