@@ -18,18 +18,48 @@ cells of each band. Two passes per row:
 Rows of one cone are independent (a cone updates each cell at most once), so they run in
 ``prange``; every row applies the cones in order. The result is bit-identical for any
 thread count.
+
+One free loop, six compiled variants
+------------------------------------
+The free loop is written once, in :func:`_free_loop`, a factory that compiles it for
+three choices made when the module is imported: ``single`` (float32 arithmetic and
+fastmath flags, or float64 without), ``reduced_atan`` (float64 only: Cephes ``atan``
+with its range reduction for ``tan(beta) > 0.66``, or the polynomial alone) and
+``shadowed`` (a cell is updated only within the shadow limit of its ray bin). The
+choices are closure constants: numba prunes the branches they decide before typing, so
+each variant is compiled as if written out alone (the pruned branches may even use
+other types), and the loop of each variant does the float operations of the five loops
+it replaces, in the same order. A factory rather than ``numba.literally`` or
+``overload``: the fastmath flags, which decide the float32 results (contraction, the
+reciprocal estimate), belong to a dispatcher, so each precision needs its own; closure
+constants are also part of numba's cache key, so every variant is cached.
+
+Data
+----
+The cones come in as :class:`ConeArrays` and the model as :class:`InverseModel`
+(NamedTuples, which numba passes as flat scalars); inside, each cone's constants are one
+:data:`CONE` record and each row's geometry as seen from a cone one :class:`_RowFrame`.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import numpy as np
 from llvmlite import ir
 from numba import njit, prange, types
 from numba.extending import intrinsic
 
-__all__ = ["apply_cones", "occupied_evidence"]
+__all__ = [
+    "CONE",
+    "ConeArrays",
+    "GridFrame",
+    "InverseModel",
+    "apply_cones",
+    "occupied_evidence",
+]
 
 _T3P8 = 2.41421356237309504880
 _MOREBITS = 6.123233995736765886130e-17
@@ -75,6 +105,145 @@ _G0, _G1, _G2, _G3, _G4, _G5 = (
 _FAST32 = {"contract", "arcp", "afn", "ninf"}
 #: Largest float32, the shadow limit of an unblocked bin inside the float32 loops.
 _F32_MAX = float(np.finfo(np.float32).max)
+
+
+#: tan(beta) up to which the float64 free loop needs no range reduction of ``atan``.
+_TAN_SMALL = 0.66
+
+
+class GridFrame(NamedTuple):
+    """Where a grid lies: the world position of its lower-left corner and its cell side."""
+
+    x0: float  #: m
+    y0: float  #: m
+    res: float  #: m, cell side
+
+
+class ConeArrays(NamedTuple):
+    """The cones as the kernels take them, one entry per cone, float64, C-contiguous."""
+
+    x: np.ndarray  #: (n,) m, apex
+    y: np.ndarray  #: (n,) m, apex
+    theta: np.ndarray  #: (n,) rad, beam world direction
+    ranges: np.ndarray  #: (n, K) m, echo ranges ascending, ``inf`` padding (and >= z_max)
+    r_free: np.ndarray  #: (n,) m, free radius: the free pass covers ``0 < r <= r_free``
+
+
+class InverseModel(NamedTuple):
+    """The inverse sensor model's parameters (:func:`ogm.sensor_model.inverse_sensor_model`)
+    and the clamping bounds."""
+
+    beta: float  #: rad, half-angle of the cone, < pi/2
+    z_max: float  #: m, reach of the free increment
+    alpha: float  #: m, width of an occupied band
+    sigma: float  #: rad, angular width of the occupied Gaussian
+    l_occ: float  #: log-odds, occupied increment on the axis
+    l_free: float  #: log-odds, free increment scale
+    l0: float  #: log-odds, prior
+    lmin: float  #: log-odds, clamping bound
+    lmax: float  #: log-odds, clamping bound
+
+
+class _Model(NamedTuple):
+    """:class:`InverseModel` with the constants the loops derive from it."""
+
+    beta: float  #: rad
+    tanb: float  #: tan(beta)
+    z_max: float  #: m
+    h: float  #: m, half band width alpha / 2
+    k2: np.float32  #: 1 / (2 sigma^2), rad^-2
+    l_occ: float
+    l_free: float
+    l0: float
+    lmin: float
+    lmax: float
+
+
+class _Grid(NamedTuple):
+    """A grid's frame and shape."""
+
+    x0: float  #: m
+    y0: float  #: m
+    res: float  #: m
+    nx: int  #: columns
+    ny: int  #: rows
+
+
+class _RowFrame(NamedTuple):
+    """One grid row seen from a cone's apex: the centre of column ``ix`` lies at
+    ``(x0 + (ix + 1/2) res - ax, dy)`` from the apex; ``(ct, st)`` is the beam axis."""
+
+    x0: float  #: m, grid origin
+    res: float  #: m, cell side
+    ax: float  #: m, apex x
+    dy: float  #: m, row centre y less apex y
+    ct: float  #: cos(theta)
+    st: float  #: sin(theta)
+
+
+#: Per-cone constants of the kernels, one record per cone (float64 unless said):
+#:
+#: - ``ax``, ``ay`` (m): the apex;
+#: - ``ct``, ``st``: cos and sin of the beam direction theta;
+#: - ``right_x``, ``right_y``: unit vector of the wedge's right edge, at ``theta - beta``;
+#: - ``left_x``, ``left_y``: of its left edge, at ``theta + beta``;
+#: - ``r_free`` (m): the free pass covers ``0 < r <= r_free`` (with shadowing at most the
+#:   largest shadow limit);
+#: - ``lim_min`` (m): the smallest shadow limit (``inf`` without shadowing);
+#: - ``n_bins`` (int64): the cone's shadow ray bins;
+#: - ``row_lo``, ``row_hi`` (int64): the rows the cone touches at all; ``free_lo``,
+#:   ``free_hi`` those of its free sector; ``band_lo``, ``band_hi`` those of its bands
+#:   (empty spans as ``lo > hi``).
+CONE = np.dtype(
+    [(f, np.float64) for f in ("ax", "ay", "ct", "st", "right_x", "right_y", "left_x",
+                                "left_y", "r_free", "lim_min")]
+    + [(f, np.int64) for f in ("n_bins", "row_lo", "row_hi", "free_lo", "free_hi",
+                                "band_lo", "band_hi")],
+    align=True,
+)  # fmt: skip
+
+
+class _Single(NamedTuple):
+    """Constants of one float32 free run (every field float32): cell k lies at
+    ``(dx0 + k res, dy)`` from the apex; its value becomes ``l + k0 + kr r + kp |phi|``
+    clamped to ``[lo, hi]`` (the free increment expanded, see :func:`_single_run`); its
+    ray bin is ``(phi + b) kb``."""
+
+    dx0: np.float32
+    res: np.float32
+    dy: np.float32
+    ct: np.float32
+    st: np.float32
+    k0: np.float32
+    kr: np.float32
+    kp: np.float32
+    lo: np.float32
+    hi: np.float32
+    b: np.float32
+    kb: np.float32
+
+
+class _Double(NamedTuple):
+    """Constants of one float64 free run: cell ``c0 + k`` lies at ``(x0 + (c0 + k + 1/2)
+    res - ax, dy)`` from the apex; its value becomes ``l + a ((z_max - r) iz + (beta -
+    |phi|) ib) - l0`` clamped to ``[lo, hi]``, ``a = -l_free / 2``, ``iz = 1 / z_max``,
+    ``ib = 1 / beta``; its ray bin is ``(phi + beta) kb``."""
+
+    x0: float
+    res: float
+    ax: float
+    dy: float
+    ct: float
+    st: float
+    a: float
+    iz: float
+    ib: float
+    z_max: float
+    beta: float
+    l0: float
+    lo: float
+    hi: float
+    kb: float
 
 
 @intrinsic
@@ -125,25 +294,41 @@ def _atan_pos(x: float) -> float:
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _wrap(a: float) -> float:
-    w = a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
-    return w
+def _atan_small(x: float) -> float:
+    """Cephes ``atan`` for 0 <= x <= 0.66 (no range reduction), double precision."""
+    z = x * x
+    p = (((_P0 * z + _P1) * z + _P2) * z + _P3) * z + _P4
+    q = ((((z + _Q0) * z + _Q1) * z + _Q2) * z + _Q3) * z + _Q4
+    return x * (z * p / q) + x
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _span(
-    dy: float,
-    radius: float,
-    u1x: float,
-    u1y: float,
-    u2x: float,
-    u2y: float,
-) -> tuple[float, float]:
-    """x-interval (relative to the apex) of wedge and disc on a line at height dy."""
+def _atanf_small(x: np.float32) -> np.float32:
+    """Cephes ``atanf`` for 0 <= x <= tan(pi/8) (no range reduction), float32."""
+    z = x * x
+    return x + (x * z) * (_F3 + z * (_F2 + z * (_F1 + z * _F0)))
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _wrap_angle(a: float) -> float:
+    """The compiled twin of :func:`gwcore.frames.wrap_angle`: ``a`` wrapped to (-pi, pi],
+    rad, exactly (``fmod`` is exact and each correction subtracts numbers within a factor
+    of two of each other), the same float64 as the NumPy function for every ``a``."""
+    r = np.fmod(a, 2.0 * math.pi)
+    r = r - 2.0 * math.pi if r > math.pi else r
+    return r + 2.0 * math.pi if r <= -math.pi else r
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _span(dy: float, radius: float, cone: Any) -> tuple[float, float]:
+    """x-interval (relative to the apex) of the cone's wedge and the disc ``r <= radius``
+    on a line at height dy above the apex; (1, -1) if empty."""
     if abs(dy) > radius:
         return 1.0, -1.0
     h = math.sqrt(radius * radius - dy * dy)
     lo, hi = -h, h
+    u1x, u1y = cone.right_x, cone.right_y
+    u2x, u2y = cone.left_x, cone.left_y
     # left of the ray at theta - beta: u1x*dy - u1y*dx >= 0
     if u1y > 0.0:
         hi = min(hi, u1x * dy / u1y)
@@ -162,31 +347,18 @@ def _span(
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _atan_small(x: float) -> float:
-    """Cephes ``atan`` for 0 <= x <= 0.66 (no range reduction), double precision."""
-    z = x * x
-    p = (((_P0 * z + _P1) * z + _P2) * z + _P3) * z + _P4
-    q = ((((z + _Q0) * z + _Q1) * z + _Q2) * z + _Q3) * z + _Q4
-    return x * (z * p / q) + x
+def _columns(a: float, b: float, f: _RowFrame, nx: int) -> tuple[int, int]:
+    """The columns (with one guard column each side, clipped to the grid) whose centres
+    can lie in ``[a, b]`` (x relative to the apex)."""
+    c0 = max(0, int(math.ceil((f.ax + a - f.x0) / f.res - 0.5)) - 1)
+    c1 = min(nx - 1, int(math.floor((f.ax + b - f.x0) / f.res - 0.5)) + 1)
+    return c0, c1
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _is_free(
-    ix: int, x0: float, res: float, ax: float, dy: float, ct: float, st: float, tanb: float,
-    r_free: float,
-) -> bool:  # fmt: skip
-    """Exact free-pass test of one cell: inside the wedge, 0 < r <= r_free."""
-    dx = x0 + (ix + 0.5) * res - ax
-    r = math.sqrt(dx * dx + dy * dy)
-    u = dx * ct + dy * st
-    v = abs(dy * ct - dx * st)
-    return u > 0.0 and v <= u * tanb and r <= r_free
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _dx(ix: int, x0: float, res: float, ax: float) -> float:
+def _dx(ix: int, f: _RowFrame) -> float:
     """x of the centre of column ix relative to the apex (the one formula for it)."""
-    return x0 + (ix + 0.5) * res - ax
+    return f.x0 + (ix + 0.5) * f.res - f.ax
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -194,222 +366,215 @@ def _r(dx: float, dy: float) -> float:
     return math.sqrt(dx * dx + dy * dy)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _is_free(ix: int, f: _RowFrame, tanb: float, r_free: float) -> bool:
+    """Exact free-pass test of one cell: inside the wedge, 0 < r <= r_free."""
+    dx = _dx(ix, f)
+    dy = f.dy
+    r = math.sqrt(dx * dx + dy * dy)
+    u = dx * f.ct + dy * f.st
+    v = abs(dy * f.ct - dx * f.st)
+    return u > 0.0 and v <= u * tanb and r <= r_free
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _bin_single(phi: np.float32, run: _Single, last: np.uint32) -> np.uint32:
+    """Ray bin of angle phi in a float32 run, clipped to ``0..last``. Every lane 32 bits
+    wide, so that LLVM gathers 16 limits a 512-bit vector: unsigned (no negative-index
+    wraparound), and masked to below 2^31 (a no-op) for 32-bit gather offsets."""
+    t = (phi + run.b) * run.kb
+    bi = np.uint32(t if t > np.float32(0.0) else np.float32(0.0))
+    bi = bi if bi < last else last
+    return bi & np.uint32(0x7FFFFFFF)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _bin_double(phi: float, run: _Double, n_bins: int) -> int:
+    """Ray bin of angle phi in a float64 run, clipped to ``0..n_bins - 1``."""
+    bi = int((phi + run.beta) * run.kb)
+    return 0 if bi < 0 else (n_bins - 1 if bi > n_bins - 1 else bi)
+
+
+def _free_loop(single: bool, reduced_atan: bool, shadowed: bool) -> Callable[..., int]:
+    """The free loop, compiled for one variant (see the module's docstring).
+
+    The loop adds the free increment to ``row[c0:c1+1]``, every cell known free (decided
+    in float64 before), and returns the cells updated. ``run``: a :class:`_Single`
+    (``single``) or :class:`_Double`. ``single``: float32 (for tan(beta) <= tan(pi/8),
+    Cephes ``atanf``, relative error ~2e-7) with :data:`_FAST32` and the hints of
+    :func:`_simd_hints`; else float64, Cephes ``atan`` with its range reduction
+    (``reduced_atan``, any beta < pi/2) or without (tan(beta) <= 0.66). ``shadowed``: a
+    cell is updated only if ``r <= limits[bin]``, the shadow limit of the ray bin of its
+    angle phi (``limits.size`` bins of equal width across ``[-beta, beta]``; phi from
+    the same ``atan``), branch-free (a select and a gather); ``limits`` finite
+    (:data:`_F32_MAX` for unblocked bins). Without ``shadowed`` ``limits`` is not read.
+
+    In the float32 shadowed variant every lane is 32 bits wide (the counter, the bin
+    index, :func:`_bin_single`), so that LLVM runs 16 cells a 512-bit vector with a dword
+    gather (numba adds two int32 in int64, hence the explicit ``I(cnt + ...)``); its
+    division is then rounded like the plain variant's (``vrcp14ps``), so free cells are
+    computed alike with and without shadowing.
+    """
+    F = np.float32 if single else np.float64
+    I = np.int32 if single else np.int64  # noqa: E741
+
+    @njit(cache=True, fastmath=_FAST32 if single else False, error_model="numpy")
+    def free_loop(row: np.ndarray, c0: int, c1: int, run: Any, limits: np.ndarray) -> int:
+        if single:
+            _simd_hints()  # type: ignore[call-arg]
+        zero = F(0.0)
+        if shadowed:
+            if single:
+                last = np.uint32(limits.shape[0] - 1)
+            else:
+                n_bins = limits.shape[0]
+        # the squares here, not in the caller: LLVM then knows dx^2 + dy^2 >= 0 and uses
+        # the sqrt instruction instead of a call of ``sqrtf``
+        dy2 = run.dy * run.dy
+        dyct = run.dy * run.ct
+        dyst = run.dy * run.st
+        seg = row[c0 : c1 + 1]  # 0-based view: no wraparound test, so LLVM vectorises
+        cnt = I(0)
+        for k in range(I(seg.shape[0])):  # int32 if single: one conversion a vector
+            if single:
+                dx = run.dx0 + F(k) * run.res
+            else:
+                dx = run.x0 + (c0 + k + 0.5) * run.res - run.ax
+            r = np.sqrt(dx * dx + dy2)
+            u = dx * run.ct + dyst
+            w = dyct - dx * run.st
+            q = (w if w >= zero else -w) / u
+            if single:
+                aphi = _atanf_small(q)
+            elif reduced_atan:
+                aphi = _atan_pos(q)
+            else:
+                aphi = _atan_small(q)
+            old = seg[k]
+            if single:
+                v = old + (run.k0 + run.kr * r + run.kp * aphi)
+            else:
+                inc = run.a * ((run.z_max - r) * run.iz + (run.beta - aphi) * run.ib)
+                v = float(old) + inc - run.l0
+            v = run.lo if v < run.lo else v
+            v = run.hi if v > run.hi else v
+            if shadowed:
+                phi = aphi if w >= zero else -aphi
+                if single:
+                    free = r <= limits[_bin_single(phi, run, last)]
+                else:
+                    free = r <= limits[_bin_double(phi, run, n_bins)]
+                seg[k] = np.float32(v) if free else old
+                cnt = I(cnt + (I(1) if free else I(0)))
+            else:
+                seg[k] = np.float32(v)
+        if shadowed:
+            return int(cnt)
+        return int(seg.shape[0])
+
+    return free_loop
+
+
+_FREE_SINGLE = _free_loop(single=True, reduced_atan=False, shadowed=False)
+_FREE_SINGLE_SHADOWED = _free_loop(single=True, reduced_atan=False, shadowed=True)
+_FREE_DOUBLE = _free_loop(single=False, reduced_atan=False, shadowed=False)
+_FREE_DOUBLE_SHADOWED = _free_loop(single=False, reduced_atan=False, shadowed=True)
+_FREE_REDUCED = _free_loop(single=False, reduced_atan=True, shadowed=False)
+_FREE_REDUCED_SHADOWED = _free_loop(single=False, reduced_atan=True, shadowed=True)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _single_run(c0: int, f: _RowFrame, m: _Model, n_bins: int) -> _Single:
+    """The float32 constants of a free run from column c0: the free increment
+    ``a ((z_max - r) / z_max + (beta - |phi|) / beta) - l0``, ``a = -l_free / 2``,
+    expanded to ``(2 a - l0) - (a / z_max) r - (a / beta) |phi|``."""
+    a = -0.5 * m.l_free
+    return _Single(
+        np.float32(_dx(c0, f)), np.float32(f.res), np.float32(f.dy), np.float32(f.ct),
+        np.float32(f.st),
+        np.float32(2.0 * a - m.l0), np.float32(-a / m.z_max), np.float32(-a / m.beta),
+        np.float32(m.lmin), np.float32(m.lmax), np.float32(m.beta),
+        np.float32(n_bins / (2.0 * m.beta)),
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _double_run(f: _RowFrame, m: _Model, n_bins: int) -> _Double:
+    """The float64 constants of a free run."""
+    return _Double(
+        f.x0, f.res, f.ax, f.dy, f.ct, f.st, -0.5 * m.l_free,
+        1.0 / m.z_max, 1.0 / m.beta, m.z_max, m.beta, m.l0, m.lmin, m.lmax,
+        n_bins / (2.0 * m.beta),
+    )  # fmt: skip
+
+
 @njit(cache=True, error_model="numpy")
-def _free_run_small(
-    row: np.ndarray, c0: int, c1: int, x0: float, res: float, ax: float, dy: float,
-    ct: float, st: float, beta: float, z_max: float, l_free: float, l0: float,
-    lmin: float, lmax: float,
-) -> None:  # fmt: skip
-    """Free increments on row[c0:c1+1], every cell known free; tan(beta) <= 0.66."""
-    a = -0.5 * l_free
-    ib = 1.0 / beta
-    iz = 1.0 / z_max
-    seg = row[c0 : c1 + 1]  # a 0-based view: no negative-index wraparound, so LLVM vectorises
-    for k in range(seg.shape[0]):
-        dx = x0 + (c0 + k + 0.5) * res - ax
-        r = math.sqrt(dx * dx + dy * dy)
-        u = dx * ct + dy * st
-        w = dy * ct - dx * st
-        aphi = _atan_small((w if w >= 0.0 else -w) / u)
-        inc = a * ((z_max - r) * iz + (beta - aphi) * ib)
-        x = float(seg[k]) + inc - l0
-        x = lmin if x < lmin else x
-        seg[k] = np.float32(lmax if x > lmax else x)
-
-
-@njit(cache=True, fastmath=_FAST32, error_model="numpy")
-def _free_run_f32(
-    row: np.ndarray, c0: int, c1: int, dx0: np.float32, rs: np.float32, dy: np.float32,
-    ct: np.float32, st: np.float32, k0: np.float32, kr: np.float32, kp: np.float32,
-    lo: np.float32, hi: np.float32,
-) -> None:  # fmt: skip
-    """Free increments on row[c0:c1+1] in float32 (all arguments float32), every cell
-    known free, for tan(beta) <= tan(pi/8): Cephes ``atanf`` polynomial (relative error
-    ~2e-7). Which cells are free is decided in float64 before; only the increment is
-    float32: ``l + k0 + kr r + kp |phi|`` clamped to ``[lo, hi]`` (see :func:`_free_plain`).
-    Cell k's x relative to the apex is ``dx0 + k rs``."""
-    _simd_hints()  # type: ignore[call-arg]
-    dy2 = dy * dy
-    dyst = dy * st
-    dyct = dy * ct
-    seg = row[c0 : c1 + 1]  # 0-based view: no wraparound test, so LLVM vectorises
-    for k in range(np.int32(seg.shape[0])):  # int32: one conversion a vector, not two
-        dx = dx0 + np.float32(k) * rs
-        r = np.sqrt(dx * dx + dy2)
-        u = dx * ct + dyst
-        w = dyct - dx * st
-        x = (w if w >= np.float32(0.0) else -w) / u
-        z = x * x
-        aphi = x + (x * z) * (_F3 + z * (_F2 + z * (_F1 + z * _F0)))
-        v = seg[k] + (k0 + kr * r + kp * aphi)
-        v = lo if v < lo else v
-        seg[k] = hi if v > hi else v
-
-
-@njit(cache=True, error_model="numpy")
-def _free_run(
-    row: np.ndarray, c0: int, c1: int, x0: float, res: float, ax: float, dy: float,
-    ct: float, st: float, beta: float, z_max: float, l_free: float, l0: float,
-    lmin: float, lmax: float,
-) -> None:  # fmt: skip
-    """As :func:`_free_run_small` for any beta < pi/2 (range-reduced atan)."""
-    a = -0.5 * l_free
-    ib = 1.0 / beta
-    iz = 1.0 / z_max
-    seg = row[c0 : c1 + 1]  # a 0-based view: no negative-index wraparound, so LLVM vectorises
-    for k in range(seg.shape[0]):
-        dx = x0 + (c0 + k + 0.5) * res - ax
-        r = math.sqrt(dx * dx + dy * dy)
-        u = dx * ct + dy * st
-        w = dy * ct - dx * st
-        aphi = _atan_pos((w if w >= 0.0 else -w) / u)
-        inc = a * ((z_max - r) * iz + (beta - aphi) * ib)
-        x = float(seg[k]) + inc - l0
-        x = lmin if x < lmin else x
-        seg[k] = np.float32(lmax if x > lmax else x)
-
-
-@njit(cache=True, error_model="numpy")
-def _free_plain(
-    row: np.ndarray, c0: int, c1: int, x0: float, res: float, ax: float, dy: float,
-    ct: float, st: float, beta: float, tanb: float, z_max: float, l_free: float, l0: float,
-    lmin: float, lmax: float,
-) -> None:  # fmt: skip
-    """Free increments on the cells c0..c1 of a row, all known free."""
-    if tanb <= _TAN_PI_8:
-        # l + a ((z_max - r) / z_max + (beta - |phi|) / beta) - l0, a = -l_free / 2,
-        # = l + (2 a - l0) - (a / z_max) r - (a / beta) |phi|
-        a = -0.5 * l_free
-        _free_run_f32(
-            row, c0, c1, np.float32(_dx(c0, x0, res, ax)), np.float32(res), np.float32(dy),
-            np.float32(ct), np.float32(st), np.float32(2.0 * a - l0), np.float32(-a / z_max),
-            np.float32(-a / beta), np.float32(lmin), np.float32(lmax),
-        )  # fmt: skip
-    elif tanb <= 0.66:
-        _free_run_small(row, c0, c1, x0, res, ax, dy, ct, st, beta, z_max, l_free, l0,
-                        lmin, lmax)  # fmt: skip
-    else:
-        _free_run(row, c0, c1, x0, res, ax, dy, ct, st, beta, z_max, l_free, l0, lmin, lmax)
-
-
-@njit(cache=True, fastmath=_FAST32, error_model="numpy")
-def _free_run_f32_sh(
-    row: np.ndarray, c0: int, c1: int, dx0: np.float32, rs: np.float32, dy: np.float32,
-    ct: np.float32, st: np.float32, k0: np.float32, kr: np.float32, kp: np.float32,
-    lo: np.float32, hi: np.float32, b: np.float32, kb: np.float32, rb: np.ndarray,
+def _free_cells(
+    row: np.ndarray, c0: int, c1: int, f: _RowFrame, m: _Model, limits: np.ndarray,
+    shadowed: bool,
 ) -> int:  # fmt: skip
-    """As :func:`_free_run_f32`, but a cell is updated only if ``r <= rb[bin]``, the
-    shadow limit of the ray bin of its angle phi (``rb.size`` bins of equal width across
-    ``[-b, b]``, ``kb = rb.size / (2 b)``; phi from the same float32 ``atanf``).
-    Branch-free (a select and a gather). ``rb`` finite (``_F32_MAX`` for unblocked bins).
-    Returns the cells updated.
-
-    Every lane is 32 bits wide (the counter, the bin index, the count), so that LLVM
-    runs 16 cells a 512-bit vector with a dword gather: one 64-bit value in the loop
-    halves that to 8 (numba adds two int32 in int64, hence the explicit ``np.int32(cnt
-    + ...)``; an index not known to be below 2^31 is gathered with 64-bit offsets, hence
-    the mask, a no-op). That took this loop from 8 to 16 cells a vector (1.2x for the
-    shadowed update, one thread); it also changes the float32 rounding of its division
-    from ``vrcpps`` (ymm) to ``vrcp14ps`` (zmm), the one :func:`_free_run_f32` uses,
-    so that free cells are computed alike on both paths (paper-fea-plate-v1: 3637 of
-    1.4e6 cells change, by at most 3.6e-7; the updated cells are the same)."""
-    _simd_hints()  # type: ignore[call-arg]
-    dy2 = dy * dy
-    dyst = dy * st
-    dyct = dy * ct
-    last = np.uint32(rb.shape[0] - 1)
-    seg = row[c0 : c1 + 1]
-    cnt = np.int32(0)
-    for k in range(np.int32(seg.shape[0])):
-        dx = dx0 + np.float32(k) * rs
-        r = np.sqrt(dx * dx + dy2)
-        u = dx * ct + dyst
-        w = dyct - dx * st
-        x = (w if w >= np.float32(0.0) else -w) / u
-        z = x * x
-        aphi = x + (x * z) * (_F3 + z * (_F2 + z * (_F1 + z * _F0)))
-        phi = aphi if w >= np.float32(0.0) else -aphi
-        t = (phi + b) * kb
-        bi = np.uint32(t if t > np.float32(0.0) else np.float32(0.0))  # unsigned: no
-        bi = bi if bi < last else last  # negative-index wraparound in the gather
-        bi = bi & np.uint32(0x7FFFFFFF)  # known < 2^31: 32-bit gather offsets
-        old = seg[k]
-        v = old + (k0 + kr * r + kp * aphi)
-        v = lo if v < lo else v
-        v = hi if v > hi else v
-        free = r <= rb[bi]
-        seg[k] = v if free else old
-        cnt = np.int32(cnt + (np.int32(1) if free else np.int32(0)))
-    return int(cnt)
-
-
-@njit(cache=True, error_model="numpy")
-def _free_run_sh(
-    row: np.ndarray, c0: int, c1: int, x0: float, res: float, ax: float, dy: float,
-    ct: float, st: float, beta: float, z_max: float, l_free: float, l0: float,
-    lmin: float, lmax: float, rb: np.ndarray, small: bool,
-) -> int:  # fmt: skip
-    """As :func:`_free_run_small` (``small``) or :func:`_free_run`, with the shadow limit
-    of :func:`_free_run_f32_sh` (phi in float64). Returns the cells updated."""
-    a = -0.5 * l_free
-    ib = 1.0 / beta
-    iz = 1.0 / z_max
-    nb = rb.shape[0]
-    kb = nb / (2.0 * beta)
-    seg = row[c0 : c1 + 1]
-    cnt = 0
-    for k in range(seg.shape[0]):
-        dx = x0 + (c0 + k + 0.5) * res - ax
-        r = math.sqrt(dx * dx + dy * dy)
-        u = dx * ct + dy * st
-        w = dy * ct - dx * st
-        q = (w if w >= 0.0 else -w) / u
-        aphi = _atan_small(q) if small else _atan_pos(q)
-        phi = aphi if w >= 0.0 else -aphi
-        bi = int((phi + beta) * kb)
-        bi = 0 if bi < 0 else (nb - 1 if bi > nb - 1 else bi)
-        old = seg[k]
-        x = float(old) + a * ((z_max - r) * iz + (beta - aphi) * ib) - l0
-        x = lmin if x < lmin else x
-        x = lmax if x > lmax else x
-        free = r <= rb[bi]
-        seg[k] = np.float32(x) if free else old
-        cnt += 1 if free else 0
-    return cnt
+    """The free increments on ``row[c0:c1+1]``, every cell known free, by the variant of
+    the free loop for this beta; ``shadowed``: within ``limits`` only. Returns the cells
+    updated."""
+    if m.tanb <= _TAN_PI_8:
+        single = _single_run(c0, f, m, limits.shape[0])
+        if shadowed:
+            return _FREE_SINGLE_SHADOWED(row, c0, c1, single, limits)
+        return _FREE_SINGLE(row, c0, c1, single, limits)
+    run = _double_run(f, m, limits.shape[0])
+    if m.tanb <= _TAN_SMALL:
+        if shadowed:
+            return _FREE_DOUBLE_SHADOWED(row, c0, c1, run, limits)
+        return _FREE_DOUBLE(row, c0, c1, run, limits)
+    if shadowed:
+        return _FREE_REDUCED_SHADOWED(row, c0, c1, run, limits)
+    return _FREE_REDUCED(row, c0, c1, run, limits)
 
 
 @njit(cache=True, error_model="numpy")
 def _free_shadowed(
-    row: np.ndarray, c0: int, c1: int, x0: float, res: float, ax: float, dy: float,
-    ct: float, st: float, beta: float, tanb: float, z_max: float, l_free: float,
-    l0: float, lmin: float, lmax: float, rb: np.ndarray, lim_min: float, lim_max: float,
+    row: np.ndarray, c0: int, c1: int, f: _RowFrame, m: _Model, limits: np.ndarray,
+    lim_min: float, lim_max: float,
 ) -> int:  # fmt: skip
-    """The free run row[c0:c1+1] with shadowing (limits ``rb``, their minimum and
-    maximum); returns the cells updated. If the farthest cell of the run (r is convex
-    along a row: an end) is within every limit, the plain vectorised loop; if the nearest
-    is beyond every limit, nothing; otherwise the per-cell loop (one gather per cell).
-    Bins are ~1 cell wide at the cone's reach (``nk``), so splitting a run by bins would
-    cost as much as testing each cell; the per-cell loop is vectorised."""
-    dxa = _dx(c0, x0, res, ax)
-    dxb = _dx(c1, x0, res, ax)
-    ra, rb_ = _r(dxa, dy), _r(dxb, dy)
-    if max(ra, rb_) * (1.0 + 1e-6) <= lim_min:
-        _free_plain(row, c0, c1, x0, res, ax, dy, ct, st, beta, tanb, z_max, l_free, l0,
-                    lmin, lmax)  # fmt: skip
-        return c1 - c0 + 1
-    r_lo = abs(dy) if dxa <= 0.0 <= dxb else min(ra, rb_)
+    """The free run row[c0:c1+1] with shadowing (``limits``, their minimum and maximum);
+    returns the cells updated. If the farthest cell of the run (r is convex along a row:
+    an end) is within every limit, the plain loop; if the nearest is beyond every limit,
+    nothing; otherwise the shadowed loop (one gather per cell). Bins are ~1 cell wide at
+    the cone's reach, so splitting a run by bins would cost as much as testing each cell;
+    the shadowed loop is vectorised."""
+    dxa, dxb = _dx(c0, f), _dx(c1, f)
+    ra, rb = _r(dxa, f.dy), _r(dxb, f.dy)
+    if max(ra, rb) * (1.0 + 1e-6) <= lim_min:
+        return _free_cells(row, c0, c1, f, m, limits, False)
+    r_lo = abs(f.dy) if dxa <= 0.0 <= dxb else min(ra, rb)
     if r_lo * (1.0 - 1e-6) > lim_max:
         return 0
-    if tanb <= _TAN_PI_8:
-        a = -0.5 * l_free
-        return _free_run_f32_sh(
-            row, c0, c1, np.float32(dxa), np.float32(res), np.float32(dy), np.float32(ct),
-            np.float32(st), np.float32(2.0 * a - l0), np.float32(-a / z_max),
-            np.float32(-a / beta), np.float32(lmin), np.float32(lmax), np.float32(beta),
-            np.float32(rb.shape[0] / (2.0 * beta)), rb,
-        )  # fmt: skip
-    return _free_run_sh(row, c0, c1, x0, res, ax, dy, ct, st, beta, z_max, l_free, l0,
-                        lmin, lmax, rb, tanb <= 0.66)  # fmt: skip
+    return _free_cells(row, c0, c1, f, m, limits, True)
+
+
+@njit(cache=True, error_model="numpy")
+def _free_pass(
+    row: np.ndarray, f: _RowFrame, nx: int, cone: Any, m: _Model, limits: np.ndarray,
+    shadowed: bool,
+) -> int:  # fmt: skip
+    """Pass 1 of one cone on one row: its free cells, one contiguous run (wedge and disc
+    are convex), found from the span of :func:`_span` and trimmed by the exact test
+    :func:`_is_free`. ``shadowed``: a cell is updated only within its shadow limit (the
+    cone's ``limits``, finite); ``cone.r_free`` is then at most the largest limit."""
+    r_free = cone.r_free
+    lo, hi = _span(f.dy, r_free, cone)
+    if hi < lo:
+        return 0
+    c0, c1 = _columns(lo, hi, f, nx)
+    while c0 <= c1 and not _is_free(c0, f, m.tanb, r_free):
+        c0 += 1
+    while c1 >= c0 and not _is_free(c1, f, m.tanb, r_free):
+        c1 -= 1
+    if c1 < c0:
+        return 0
+    if shadowed:
+        return _free_shadowed(row, c0, c1, f, m, limits, cone.lim_min, r_free)
+    return _free_cells(row, c0, c1, f, m, limits, False)
 
 
 @intrinsic
@@ -454,9 +619,8 @@ def _gauss_f32(q: np.float32, k2: np.float32) -> np.float32:
 
 @njit(cache=True, error_model="numpy")
 def _band_run(
-    row: np.ndarray, c0: int, c1: int, x0: float, res: float, ax: float, dy: float,
-    ct: float, st: float, zk: float, zp: float, h: float, tanb: float, k2: np.float32,
-    l_occ: float, l0: float, lmin: float, lmax: float, evidence: bool,
+    row: np.ndarray, c0: int, c1: int, f: _RowFrame, zk: float, zp: float, m: _Model,
+    evidence: bool,
 ) -> int:  # fmt: skip
     """The cells of occupied band k among row[c0:c1+1]: ``|r - z_k| < h``, ``r > 0``,
     ``u > 0`` and ``|v| <= u tan(beta)`` in the beam frame (the free pass's wedge test,
@@ -470,10 +634,13 @@ def _band_run(
     _simd_hints()  # type: ignore[call-arg]
     seg = row[c0 : c1 + 1]
     cnt = 0
+    dy, ct, st = f.dy, f.ct, f.st
+    h, tanb, k2, l_occ = m.h, m.tanb, m.k2, m.l_occ
+    l0, lmin, lmax = m.l0, m.lmin, m.lmax
     dyst = dy * st
     dyct = dy * ct
     for k in range(seg.shape[0]):
-        dx = _dx(c0 + k, x0, res, ax)
+        dx = _dx(c0 + k, f)
         r = _r(dx, dy)
         u = dx * ct + dyst
         w = dyct - dx * st
@@ -494,29 +661,26 @@ def _band_run(
 
 @njit(cache=True, error_model="numpy")
 def _occ_row(
-    row: np.ndarray, iy: int, dy: float, nx: int, x0: float, res: float, ax: float,
-    ct: float, st: float, u1x: float, u1y: float, u2x: float, u2y: float,
-    ez: np.ndarray, brows: np.ndarray, c: int, tanb: float, h: float, k2: np.float32,
-    l_occ: float, l0: float, lmin: float, lmax: float, evidence: bool,
+    row: np.ndarray, iy: int, f: _RowFrame, nx: int, cone: Any, ranges: np.ndarray,
+    bands: np.ndarray, m: _Model, evidence: bool,
 ) -> int:  # fmt: skip
-    """Occupied bands ``|r - z_k| < alpha / 2`` of one cone on one row (a few cells):
-    band k only on its rows ``brows[c, k]``, on the (one or two) column runs where the
-    band's annulus meets the wedge, each by :func:`_band_run` (cells with ``u <= 0`` are
-    outside any cone with beta < pi/2). ``evidence``: add the bare increment (no ``l0``,
-    no clamping), for the shadow evidence grid. ``tanb = tan(beta)``, ``k2 = 1 / (2
-    sigma^2)``."""
-    kmax = ez.shape[1]
+    """Pass 2 of one cone on one row: its occupied bands ``|r - z_k| < alpha / 2`` (a few
+    cells), band k (range ``ranges[k]``) only on its rows ``bands[k]``, on the (one or two)
+    column runs where the band's annulus meets the wedge, each by :func:`_band_run` (cells
+    with ``u <= 0`` are outside any cone with beta < pi/2). ``evidence``: add the bare
+    increment (no ``l0``, no clamping), for the shadow evidence grid."""
+    h, dy = m.h, f.dy
     n_row = 0
     zp = np.inf
-    for k in range(kmax):
-        zk = ez[c, k]
+    for k in range(ranges.shape[0]):
+        zk = ranges[k]
         if not zk < np.inf:
             break
         if k > 0:
-            zp = ez[c, k - 1]
-        if iy < brows[c, k, 0] or iy > brows[c, k, 1]:
+            zp = ranges[k - 1]
+        if iy < bands[k, 0] or iy > bands[k, 1]:
             continue
-        lo, hi = _span(dy, zk + h, u1x, u1y, u2x, u2y)
+        lo, hi = _span(dy, zk + h, cone)
         if hi < lo:
             continue
         ri = zk - h
@@ -532,28 +696,20 @@ def _occ_row(
                 b = hi
             if b < a:
                 continue
-            c0 = max(0, int(math.ceil((ax + a - x0) / res - 0.5)) - 1)
-            c1 = min(nx - 1, int(math.floor((ax + b - x0) / res - 0.5)) + 1)
+            c0, c1 = _columns(a, b, f, nx)
             if c1 >= c0:
-                n_row += _band_run(row, c0, c1, x0, res, ax, dy, ct, st, zk, zp, h, tanb,
-                                   k2, l_occ, l0, lmin, lmax, evidence)  # fmt: skip
+                n_row += _band_run(row, c0, c1, f, zk, zp, m, evidence)
     return n_row
 
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _sector_rows(
-    ay: float,
-    th: float,
-    beta: float,
-    r_in: float,
-    r_out: float,
-    y0: float,
-    res: float,
-    ny: int,
+    ay: float, th: float, beta: float, r_in: float, r_out: float, g: _Grid
 ) -> tuple[int, int]:
     """Rows (with one guard row each side) whose centres can hold cells of the annular
-    sector ``r_in <= r <= r_out``, ``|phi| <= beta`` around the apex; (1, 0) if none. y
-    is linear in r along a ray, and on an arc extreme at its ends or at phi = +-pi/2."""
+    sector ``r_in <= r <= r_out``, ``|phi| <= beta`` around the apex ``(., ay)`` of a cone
+    along ``th``; (1, 0) if none. y is linear in r along a ray, and on an arc extreme at
+    its ends or at phi = +-pi/2."""
     if not r_out > 0.0:
         return 1, 0
     lo, hi = ay, ay
@@ -563,23 +719,21 @@ def _sector_rows(
         for a in (th - beta, th + beta):
             y = ay + r * math.sin(a)
             lo, hi = min(lo, y), max(hi, y)
-        if abs(_wrap(0.5 * math.pi - th)) <= beta:
+        if abs(_wrap_angle(0.5 * math.pi - th)) <= beta:
             hi = max(hi, ay + r)
             lo = min(lo, ay + r)
-        if abs(_wrap(-0.5 * math.pi - th)) <= beta:
+        if abs(_wrap_angle(-0.5 * math.pi - th)) <= beta:
             lo = min(lo, ay - r)
             hi = max(hi, ay - r)
-    r0 = max(0, int(math.ceil((lo - y0) / res - 0.5)) - 1)
-    r1 = min(ny - 1, int(math.floor((hi - y0) / res - 0.5)) + 1)
+    r0 = max(0, int(math.ceil((lo - g.y0) / g.res - 0.5)) - 1)
+    r1 = min(g.ny - 1, int(math.floor((hi - g.y0) / g.res - 0.5)) + 1)
     return r0, r1
 
 
 @njit(cache=True, error_model="numpy")
-def _band_rows(
-    cy: np.ndarray, ctheta: np.ndarray, ez: np.ndarray, beta: float, h: float, y0: float,
-    res: float, ny: int,
-) -> np.ndarray:  # fmt: skip
-    """(n, K, 2) rows of each cone's occupied band k (``ez[c, k] +- h``)."""
+def _band_rows(cones: ConeArrays, beta: float, h: float, g: _Grid) -> np.ndarray:
+    """(n, K, 2) rows of each cone's occupied band k (``ranges[c, k] +- h``)."""
+    ez = cones.ranges
     n, kmax = ez.shape
     out = np.empty((n, kmax, 2), dtype=np.int64)
     for c in range(n):
@@ -587,7 +741,7 @@ def _band_rows(
             z = ez[c, k]
             if z < np.inf:
                 out[c, k, 0], out[c, k, 1] = _sector_rows(
-                    cy[c], ctheta[c], beta, max(0.0, z - h), z + h, y0, res, ny
+                    cones.y[c], cones.theta[c], beta, max(0.0, z - h), z + h, g
                 )
             else:
                 out[c, k, 0], out[c, k, 1] = 1, 0
@@ -619,209 +773,193 @@ def _row_stride(n: int) -> int:
 
 
 @njit(cache=True, error_model="numpy")
-def _row(
-    row: np.ndarray,
-    iy: int,
-    dy: float,
-    nx: int,
-    x0: float,
-    res: float,
-    ax: float,
-    th: float,
-    ct: float,
-    st: float,
-    u1x: float,
-    u1y: float,
-    u2x: float,
-    u2y: float,
-    ez: np.ndarray,
-    brows: np.ndarray,
-    c: int,
-    free_row: bool,
-    band_row: bool,
-    r_free: float,
-    beta: float,
-    tanb: float,
-    z_max: float,
-    h: float,
-    inv2s2: float,
-    l_occ: float,
-    l_free: float,
-    l0: float,
-    lmin: float,
-    lmax: float,
-    shadow: bool,
-    lim_c: np.ndarray,
-    nb: int,
-    lim_min: float,
-) -> int:
-    """Apply one cone to one grid row; return the cells updated.
+def _compiled_model(model: InverseModel, evidence: bool) -> _Model:
+    """``model`` with its derived constants; ``evidence``: for the evidence grid, no
+    ``l0`` and no clamping bounds (both 0, unused by the bare increment)."""
+    l0, lmin, lmax = (0.0, 0.0, 0.0) if evidence else (model.l0, model.lmin, model.lmax)
+    return _Model(
+        model.beta, math.tan(model.beta), model.z_max, 0.5 * model.alpha,
+        np.float32(1.0 / (2.0 * model.sigma * model.sigma)), model.l_occ, model.l_free,
+        l0, lmin, lmax,
+    )  # fmt: skip
 
-    ``shadow``: a free cell is updated only if ``r <= limit[bin]`` (the cone's shadow
-    limits ``lim_c[:nb]``, ``nb`` bins across ``[-beta, beta]``, finite, ``lim_min`` their
-    minimum); ``r_free`` is then at most the largest limit."""
+
+@njit(cache=True, error_model="numpy")
+def _cone_records(cones: ConeArrays, beta: float, bands: np.ndarray) -> np.ndarray:
+    """The :data:`CONE` records of the cones with their occupied bands only (no free
+    pass: ``r_free`` 0, no free rows, no shadow limits)."""
+    n = cones.x.shape[0]
+    out = np.empty(n, dtype=CONE)
+    for c in range(n):
+        cone = out[c]
+        th = cones.theta[c]
+        cone.ax, cone.ay = cones.x[c], cones.y[c]
+        cone.ct, cone.st = math.cos(th), math.sin(th)
+        cone.right_x, cone.right_y = math.cos(th - beta), math.sin(th - beta)
+        cone.left_x, cone.left_y = math.cos(th + beta), math.sin(th + beta)
+        cone.r_free, cone.lim_min, cone.n_bins = 0.0, np.inf, 1
+        cone.free_lo, cone.free_hi = 1, 0
+        cone.band_lo, cone.band_hi = _with_bands(1, 0, bands[c])
+        cone.row_lo, cone.row_hi = cone.band_lo, cone.band_hi
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _float32_limits(tab: np.ndarray, nk: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The shadow limits for the float32 loops (compiled assuming finite values): ``inf``
+    as the largest float32, the same decisions since every r is smaller; and each cone's
+    smallest and largest limit (of its ``nk[c]`` bins)."""
+    n = tab.shape[0]
+    lims = np.empty((n, tab.shape[1]), dtype=np.float32)
+    lo = np.full(n, np.inf)
+    hi = np.full(n, -np.inf)
+    for c in range(n):
+        for k in range(tab.shape[1]):
+            lims[c, k] = min(tab[c, k], _F32_MAX)
+            if k < nk[c]:
+                lo[c] = min(lo[c], tab[c, k])
+                hi[c] = max(hi[c], tab[c, k])
+    return lims, lo, hi
+
+
+@njit(cache=True, error_model="numpy")
+def _add_free_pass(
+    rec: np.ndarray, cones: ConeArrays, beta: float, g: _Grid, bands: np.ndarray,
+    shadowing: bool, lim_lo: np.ndarray, lim_hi: np.ndarray, nk: np.ndarray,
+) -> None:  # fmt: skip
+    """Complete the records of :func:`_cone_records` with the free pass: its radius
+    (``cones.r_free``, with shadowing at most the largest limit), its rows, the rows of
+    the whole cone, and the shadow limits' smallest value and count."""
+    for c in range(rec.shape[0]):
+        cone = rec[c]
+        cone.r_free = cones.r_free[c]
+        cone.n_bins = nk[c]
+        if shadowing:
+            cone.r_free = min(cone.r_free, lim_hi[c])
+            cone.lim_min = lim_lo[c]
+        cone.free_lo, cone.free_hi = _sector_rows(
+            cone.ay, cones.theta[c], beta, 0.0, cone.r_free, g
+        )
+        cone.row_lo, cone.row_hi = _with_bands(cone.free_lo, cone.free_hi, bands[c])
+
+
+@njit(cache=True, error_model="numpy")
+def _cone_row(
+    row: np.ndarray, iy: int, yc: float, g: _Grid, cone: Any, ranges: np.ndarray,
+    bands: np.ndarray, m: _Model, limits: np.ndarray, shadowed: bool,
+) -> int:  # fmt: skip
+    """Apply one cone to the grid row iy (centre height yc, m); return the cells updated.
+    ``ranges``, ``bands``: the cone's echo ranges and band rows; ``limits``: its shadow
+    limits (read only if ``shadowed``)."""
+    f = _RowFrame(g.x0, g.res, cone.ax, yc - cone.ay, cone.ct, cone.st)
     n_row = 0
-    # pass 1: free cells (one contiguous run per row: wedge and disc are convex)
-    if free_row:
-        lo, hi = _span(dy, r_free, u1x, u1y, u2x, u2y)
-        if hi >= lo:
-            c0 = max(0, int(math.ceil((ax + lo - x0) / res - 0.5)) - 1)
-            c1 = min(nx - 1, int(math.floor((ax + hi - x0) / res - 0.5)) + 1)
-            while c0 <= c1 and not _is_free(c0, x0, res, ax, dy, ct, st, tanb, r_free):
-                c0 += 1
-            while c1 >= c0 and not _is_free(c1, x0, res, ax, dy, ct, st, tanb, r_free):
-                c1 -= 1
-            if c1 >= c0:
-                if shadow:
-                    n_row += _free_shadowed(row, c0, c1, x0, res, ax, dy, ct, st, beta,
-                                            tanb, z_max, l_free, l0, lmin, lmax,
-                                            lim_c[:nb], lim_min, r_free)  # fmt: skip
-                else:
-                    _free_plain(row, c0, c1, x0, res, ax, dy, ct, st, beta, tanb, z_max,
-                                l_free, l0, lmin, lmax)  # fmt: skip
-                    n_row += c1 - c0 + 1
-    # pass 2: occupied bands
-    if not band_row:
-        return n_row
-    n_row += _occ_row(row, iy, dy, nx, x0, res, ax, ct, st, u1x, u1y, u2x, u2y, ez, brows, c,
-                      tanb, h, np.float32(inv2s2), l_occ, l0, lmin, lmax, False)  # fmt: skip
+    if iy >= cone.free_lo and iy <= cone.free_hi:
+        n_row += _free_pass(row, f, g.nx, cone, m, limits, shadowed)
+    if iy >= cone.band_lo and iy <= cone.band_hi:
+        n_row += _occ_row(row, iy, f, g.nx, cone, ranges, bands, m, False)
     return n_row
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def apply_cones(
     grid: np.ndarray,
-    x0: float,
-    y0: float,
-    res: float,
-    cx: np.ndarray,
-    cy: np.ndarray,
-    ctheta: np.ndarray,
-    ez: np.ndarray,
-    beta: float,
-    z_max: float,
-    alpha: float,
-    sigma: float,
-    l_occ: float,
-    l_free: float,
-    l0: float,
-    lmin: float,
-    lmax: float,
-    r_noecho: float,
-    shadow: bool,
+    frame: GridFrame,
+    cones: ConeArrays,
+    model: InverseModel,
+    shadowing: bool,
     tab: np.ndarray,
     nk: np.ndarray,
 ) -> int:
     """Apply cones to a (ny, nx) float32 log-odds grid in place; return cell updates.
 
-    ``ez`` is (n_cones, K) float64: each cone's echo ranges, ascending, padded with
-    ``inf``; ranges >= z_max must already be replaced by ``inf``. The free pass tests the
-    bands of the two nearest echoes only; farther bands cannot reach the free region when
-    echoes of one direction are more than alpha apart, which extraction guarantees
-    (``min_separation``); the occupied pass handles any K. A cone without echoes is
-    free up to ``r_noecho`` (<= z_max).
+    ``cones.ranges`` is (n_cones, K) float64: each cone's echo ranges, ascending, padded
+    with ``inf``; ranges >= z_max must already be replaced by ``inf``. The free pass
+    covers ``0 < r <= cones.r_free`` and tests the bands of the two nearest echoes only;
+    farther bands cannot reach the free region when echoes of one direction are more than
+    alpha apart, which extraction guarantees (``min_separation``); the occupied pass
+    handles any K.
 
-    ``shadow``: reflector shadowing; ``tab`` and ``nk`` are the shadow limits of
-    :func:`shadow_limits` (``nk[c]`` ray bins), and a free cell of cone c is updated only
-    if ``r <= tab[c, bin]``. Without shadowing pass ``tab`` of shape (n_cones, 1) and any
-    ``nk``.
+    ``shadowing``: reflector shadowing; ``tab`` and ``nk`` are the shadow limits of
+    :func:`ogm._shadow_kernel.shadow_limits` (``nk[c]`` ray bins), and a free cell of
+    cone c is updated only if ``r <= tab[c, bin]``. Without shadowing pass ``tab`` of
+    shape (n_cones, 1) and ``nk`` of ones.
     """
     ny, nx = grid.shape
-    h = 0.5 * alpha
-    tanb = math.tan(beta)
-    inv2s2 = 1.0 / (2.0 * sigma * sigma)
-    kmax = ez.shape[1]
-    n = cx.shape[0]
-    # per-cone constants: cos/sin of the axis and of both wedge edges, radii, row ranges
-    geo = np.empty((n, 10))
-    rows = np.empty((n, 6), dtype=np.int64)  # all rows, free-sector rows, band rows
-    brows = _band_rows(cy, ctheta, ez, beta, h, y0, res, ny)
-    # the limits for the float32 loops (compiled assuming finite values): inf -> f32 max,
-    # the same decisions since every r is smaller
-    lims = np.empty((n, tab.shape[1]), dtype=np.float32)
-    lo_hi = np.empty((n, 2))  # smallest and largest limit of each cone
-    for c in range(n):
-        lo_hi[c, 0], lo_hi[c, 1] = np.inf, -np.inf
-        for k in range(tab.shape[1]):
-            lims[c, k] = min(tab[c, k], _F32_MAX)
-            if k < nk[c]:
-                lo_hi[c, 0] = min(lo_hi[c, 0], tab[c, k])
-                lo_hi[c, 1] = max(lo_hi[c, 1], tab[c, k])
-    for c in range(n):
-        ay, th = cy[c], ctheta[c]
-        z1 = ez[c, 0] if kmax > 0 else np.inf
-        geo[c, 0], geo[c, 1] = math.cos(th), math.sin(th)
-        geo[c, 2], geo[c, 3] = math.cos(th - beta), math.sin(th - beta)
-        geo[c, 4], geo[c, 5] = math.cos(th + beta), math.sin(th + beta)
-        geo[c, 6] = z1
-        geo[c, 7] = ez[c, 1] if kmax > 1 else np.inf
-        geo[c, 8] = z1 - h if z1 < np.inf else r_noecho  # free pass: 0 < r <= this
-        geo[c, 9] = np.inf
-        if shadow:
-            geo[c, 8] = min(geo[c, 8], lo_hi[c, 1])
-            geo[c, 9] = lo_hi[c, 0]
-        rows[c, 2], rows[c, 3] = _sector_rows(ay, th, beta, 0.0, geo[c, 8], y0, res, ny)
-        rows[c, 0], rows[c, 1] = _with_bands(rows[c, 2], rows[c, 3], brows[c])
-        rows[c, 4], rows[c, 5] = _with_bands(1, 0, brows[c])
-    # One parallel region over rows; each row applies every cone in order, so each cell
-    # sees its updates in cone order whatever the thread count (bit-identical results).
-    # Rows are visited in a scattered order (stride coprime to ny) to balance the static
-    # chunks of prange across threads.
+    g = _Grid(frame.x0, frame.y0, frame.res, nx, ny)
+    m = _compiled_model(model, False)
+    bands = _band_rows(cones, model.beta, m.h, g)
+    lims, lim_lo, lim_hi = _float32_limits(tab, nk)
+    rec = _cone_records(cones, model.beta, bands)
+    _add_free_pass(rec, cones, model.beta, g, bands, shadowing, lim_lo, lim_hi, nk)
+    return _apply_rows(grid, g, rec, cones.ranges, bands, m, lims, shadowing)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _apply_rows(
+    grid: np.ndarray, g: _Grid, rec: np.ndarray, ranges: np.ndarray, bands: np.ndarray,
+    m: _Model, lims: np.ndarray, shadowing: bool,
+) -> int:  # fmt: skip
+    """The loop of :func:`apply_cones` over the rows, given the cones' records and band
+    rows and their float32 shadow limits.
+
+    One parallel region over rows; each row applies every cone in order, so each cell
+    sees its updates in cone order whatever the thread count (bit-identical results).
+    Rows are visited in a scattered order (stride coprime to ny) to balance the static
+    chunks of prange across threads. (The model and the grid come in as arguments: numba
+    rebuilds a NamedTuple inside ``prange`` only from an argument or a direct call.)"""
+    n = rec.shape[0]
+    ny = g.ny
     stride = _row_stride(ny)
     counts = np.zeros(ny, dtype=np.int64)
     for i in prange(ny):
         iy = (i * stride) % ny
-        yc = y0 + (iy + 0.5) * res
+        yc = g.y0 + (iy + 0.5) * g.res
         row = grid[iy]
         acc = 0
         for c in range(n):
-            if iy < rows[c, 0] or iy > rows[c, 1]:
+            cone = rec[c]
+            if iy < cone.row_lo or iy > cone.row_hi:
                 continue
-            free_row = iy >= rows[c, 2] and iy <= rows[c, 3]
-            band_row = iy >= rows[c, 4] and iy <= rows[c, 5]
-            acc += _row(
-                row, iy, yc - cy[c], nx, x0, res, cx[c], ctheta[c], geo[c, 0], geo[c, 1],
-                geo[c, 2], geo[c, 3], geo[c, 4], geo[c, 5], ez, brows, c,
-                free_row, band_row, geo[c, 8], beta, tanb, z_max, h, inv2s2,
-                l_occ, l_free, l0, lmin, lmax, shadow, lims[c], nk[c], geo[c, 9],
-            )  # fmt: skip
+            acc += _cone_row(row, iy, yc, g, cone, ranges[c], bands[c], m,
+                             lims[c][: cone.n_bins], shadowing)  # fmt: skip
         counts[iy] = acc
     return counts.sum()
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def occupied_evidence(
-    ev: np.ndarray, x0: float, y0: float, res: float, cx: np.ndarray, cy: np.ndarray,
-    ctheta: np.ndarray, ez: np.ndarray, beta: float, z_max: float, alpha: float,
-    sigma: float, l_occ: float,
-) -> None:  # fmt: skip
+    ev: np.ndarray, frame: GridFrame, cones: ConeArrays, model: InverseModel
+) -> None:
     """Shadow pass 1: add every cone's occupied increments (the bands of
     :func:`apply_cones`, same formula) to the float32 grid ``ev`` in place, without
-    ``l0`` and without clamping. Rows in parallel, cones in order: bit-identical for any
-    thread count (and the sum does not depend on the order of measurements beyond float32
-    rounding, which is fixed by the cone order)."""
+    ``l0`` and without clamping (``model``'s ``l0``, ``lmin``, ``lmax`` and ``l_free`` are
+    not used, nor ``cones.r_free``). Rows in parallel, cones in order: bit-identical for
+    any thread count (and the sum does not depend on the order of measurements beyond
+    float32 rounding, which is fixed by the cone order)."""
     ny, nx = ev.shape
-    h = 0.5 * alpha
-    tanb = math.tan(beta)
-    k2 = np.float32(1.0 / (2.0 * sigma * sigma))
-    n = cx.shape[0]
-    geo = np.empty((n, 6))
-    rows = np.empty((n, 2), dtype=np.int64)
-    brows = _band_rows(cy, ctheta, ez, beta, h, y0, res, ny)
-    for c in range(n):
-        th = ctheta[c]
-        geo[c, 0], geo[c, 1] = math.cos(th - beta), math.sin(th - beta)
-        geo[c, 2], geo[c, 3] = math.cos(th + beta), math.sin(th + beta)
-        geo[c, 4], geo[c, 5] = math.cos(th), math.sin(th)
-        rows[c, 0], rows[c, 1] = _with_bands(1, 0, brows[c])
+    g = _Grid(frame.x0, frame.y0, frame.res, nx, ny)
+    m = _compiled_model(model, True)
+    bands = _band_rows(cones, model.beta, m.h, g)
+    rec = _cone_records(cones, model.beta, bands)
+    _evidence_rows(ev, g, rec, cones.ranges, bands, m)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _evidence_rows(
+    ev: np.ndarray, g: _Grid, rec: np.ndarray, ranges: np.ndarray, bands: np.ndarray,
+    m: _Model,
+) -> None:  # fmt: skip
+    """The loop of :func:`occupied_evidence` over the rows (as :func:`_apply_rows`)."""
+    n = rec.shape[0]
+    ny = g.ny
     stride = _row_stride(ny)
     for i in prange(ny):
         iy = (i * stride) % ny
-        yc = y0 + (iy + 0.5) * res
+        yc = g.y0 + (iy + 0.5) * g.res
         row = ev[iy]
         for c in range(n):
-            if iy < rows[c, 0] or iy > rows[c, 1]:
+            cone = rec[c]
+            if iy < cone.band_lo or iy > cone.band_hi:
                 continue
-            _occ_row(row, iy, yc - cy[c], nx, x0, res, cx[c], geo[c, 4], geo[c, 5],
-                     geo[c, 0], geo[c, 1], geo[c, 2], geo[c, 3], ez, brows, c, tanb, h,
-                     k2, l_occ, 0.0, 0.0, 0.0, True)  # fmt: skip
+            f = _RowFrame(g.x0, g.res, cone.ax, yc - cone.ay, cone.ct, cone.st)
+            _occ_row(row, iy, f, g.nx, cone, ranges[c], bands[c], m, True)

@@ -26,7 +26,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ._kernel import _atan_pos, _row_stride, _simd_hints
+from ._kernel import ConeArrays, GridFrame, _atan_pos, _row_stride, _simd_hints
 
 __all__ = ["reflector_cells", "shadow_limits", "TILE"]
 
@@ -153,10 +153,15 @@ def _bins_of_cells(
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def shadow_limits(
-    ev: np.ndarray, tiles: np.ndarray, ends: np.ndarray, cells: np.ndarray, x0: float,
-    y0: float, res: float, cx: np.ndarray, cy: np.ndarray, ctheta: np.ndarray,
-    r_free: np.ndarray, beta: float, h: float, thr: float, k_cap: int,
-) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    ev: np.ndarray,
+    reflectors: tuple[np.ndarray, np.ndarray, np.ndarray],
+    frame: GridFrame,
+    cones: ConeArrays,
+    beta: float,
+    h: float,
+    thr: float,
+    k_cap: int,
+) -> tuple[np.ndarray, np.ndarray]:
     """Per cone, the free limit of each of ``nk[c]`` ray bins across the cone.
 
     Ray k of cone c leaves the apex at ``theta - beta + (k + 1/2) * 2 beta / nk[c]`` (the
@@ -167,11 +172,17 @@ def shadow_limits(
     ``nk[c] = ceil(2 beta R / res)`` clipped to ``[8, k_cap]``: neighbouring rays are at
     most one cell apart at the reach unless capped.
 
-    ``tiles``, ``ends``, ``cells``: :func:`reflector_cells` of ``ev``; ``ev`` itself is
-    read only around each apex (see the module's docstring).
+    ``reflectors``: ``(tiles, ends, cells)``, the :func:`reflector_cells` of ``ev``;
+    ``ev`` itself is read only around each apex (see the module's docstring). ``cones``:
+    apexes, directions and free radii ``r_free`` (m; ``cones.ranges`` is not read).
+    ``beta`` (rad): the cones' half-angle; ``h`` (m): half the band width, ``alpha / 2``;
+    ``thr``: the evidence of a reflector cell; ``k_cap``: the most bins a cone.
 
     Returns ``tab`` (n, k_cap) float32, the limits (``tab[c, :nk[c]]``; the rest ``inf``),
     and ``nk``. Cones in parallel, each writing its own row: deterministic."""
+    tiles, ends, cells = reflectors
+    x0, y0, res = frame
+    cx, cy, ctheta, r_free = cones.x, cones.y, cones.theta, cones.r_free
     ny, nx = ev.shape
     n = cx.shape[0]
     gx1 = x0 + nx * res

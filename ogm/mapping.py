@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._kernel import ConeArrays, GridFrame, InverseModel
 from .dataset import Dataset, read_dataset, sha256_of
 from .echoes import EchoTable, extract_echoes
 from .errors import MappingInputError
@@ -25,6 +26,7 @@ __all__ = [
     "apply_cones_to_grid",
     "occupied_evidence",
     "shadow_limits",
+    "free_radius",
 ]
 
 
@@ -135,18 +137,19 @@ _SHADOW_CHUNK = 4096
 SHADOW_RAYS_MAX = 512
 
 
-def _arrays(cones: Cones) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _arrays(cones: Cones, params: MappingParams) -> ConeArrays:
     """The cones as the kernels take them; every pass goes through here, so this is where
     the echo ranges are checked ascending: the occupied bands rely on it (a cell of band k
     that lies in an earlier band lies in band k-1)."""
     rg = np.ascontiguousarray(cones.ranges, dtype=np.float64)
     if rg.shape[1] > 1 and not np.all((rg[:, 1:] >= rg[:, :-1]) | np.isposinf(rg[:, 1:])):
         raise MappingInputError("each cone's echo ranges must be ascending (inf padding last)")
-    return (
-        np.ascontiguousarray(cones.x, dtype=np.float64),
-        np.ascontiguousarray(cones.y, dtype=np.float64),
-        np.ascontiguousarray(cones.theta, dtype=np.float64),
-        rg,
+    return ConeArrays(
+        x=np.ascontiguousarray(cones.x, dtype=np.float64),
+        y=np.ascontiguousarray(cones.y, dtype=np.float64),
+        theta=np.ascontiguousarray(cones.theta, dtype=np.float64),
+        ranges=rg,
+        r_free=free_radius(rg, params),
     )
 
 
@@ -156,19 +159,38 @@ def _no_echo_range(params: MappingParams) -> float:
     return min(params.z_max, params.no_echo_range)
 
 
+def free_radius(ranges: np.ndarray, params: MappingParams) -> np.ndarray:
+    """The free radius of each cone, (n,) float64, m: the free region (before
+    shadowing) is ``0 < r <= r_free`` inside the wedge, with ``r_free`` the first echo's
+    range less ``alpha / 2`` (the start of its occupied band), or, for a cone without an
+    echo, ``no_echo_range`` (at most ``z_max``). ``ranges``: (n, K) m, ascending, ``inf``
+    where absent (as :class:`Cones`)."""
+    z1 = ranges[:, 0] if ranges.shape[1] else np.full(ranges.shape[0], np.inf)
+    return np.ascontiguousarray(np.where(z1 < np.inf, z1 - 0.5 * params.alpha,
+                                         _no_echo_range(params)))  # fmt: skip
+
+
+def _frame(grid: GridSpec) -> GridFrame:
+    return GridFrame(float(grid.origin[0]), float(grid.origin[1]), float(grid.resolution))
+
+
+def _model(params: MappingParams) -> InverseModel:
+    assert params.beta is not None and params.sigma is not None
+    return InverseModel(
+        beta=params.beta, z_max=params.z_max, alpha=params.alpha, sigma=params.sigma,
+        l_occ=params.l_occ, l_free=params.l_free, l0=params.l0, lmin=params.clamp_min,
+        lmax=params.clamp_max,
+    )  # fmt: skip
+
+
 def occupied_evidence(grid: GridSpec, cones: Cones, params: MappingParams) -> np.ndarray:
     """Shadow pass 1: the sum of every cone's occupied increments (the Gaussian bands of
     the inverse sensor model), a float32 grid without ``l0`` and without clamping. It does
     not depend on the order of the cones (up to float32 rounding)."""
     from ._kernel import occupied_evidence as kernel
 
-    assert params.beta is not None and params.sigma is not None
     ev = np.zeros(grid.shape, dtype=np.float32)
-    x, y, th, ez = _arrays(cones)
-    kernel(
-        ev, grid.origin[0], grid.origin[1], grid.resolution, x, y, th, ez, params.beta,
-        params.z_max, params.alpha, params.sigma, params.l_occ,
-    )  # fmt: skip
+    kernel(ev, _frame(grid), _arrays(cones, params), _model(params))
     return ev
 
 
@@ -188,18 +210,13 @@ def shadow_limits(
     from ._shadow_kernel import shadow_limits as kernel
 
     assert params.beta is not None
-    x, y, th, ez = _arrays(cones)
-    h = 0.5 * params.alpha
-    z1 = ez[:, 0] if ez.shape[1] else np.full(x.size, np.inf)
-    r_free = np.where(z1 < np.inf, z1 - h, _no_echo_range(params))
+    arrays = _arrays(cones, params)
     ev = np.ascontiguousarray(evidence, dtype=np.float32)
     if reflectors is None:
         reflectors = reflector_cells(ev, params.shadow_evidence)
-    tiles, ends, cells = reflectors
     return kernel(
-        ev, tiles, ends, cells, grid.origin[0], grid.origin[1], grid.resolution, x, y, th,
-        np.ascontiguousarray(r_free), params.beta, h, params.shadow_evidence,
-        SHADOW_RAYS_MAX,
+        ev, reflectors, _frame(grid), arrays, params.beta, 0.5 * params.alpha,
+        params.shadow_evidence, SHADOW_RAYS_MAX,
     )  # fmt: skip
 
 
@@ -230,8 +247,9 @@ def apply_cones_to_grid(
             evidence = occupied_evidence(grid, cones, params)
         elif evidence.shape != grid.shape:
             raise MappingInputError("evidence must have the grid's shape")
-    x, y, th, ez = _arrays(cones)
-    step = _SHADOW_CHUNK if params.shadowing else max(1, x.size)
+    arrays = _arrays(cones, params)
+    n = arrays.x.size
+    step = _SHADOW_CHUNK if params.shadowing else max(1, n)
     reflectors = None
     if params.shadowing:
         from ._shadow_kernel import reflector_cells
@@ -239,41 +257,21 @@ def apply_cones_to_grid(
         assert evidence is not None
         evidence = np.ascontiguousarray(evidence, dtype=np.float32)
         reflectors = reflector_cells(evidence, params.shadow_evidence)
+    frame, model = _frame(grid), _model(params)
     total = 0
-    for a in range(0, x.size, step):
-        b = min(x.size, a + step)
-        part = Cones(x[a:b], y[a:b], th[a:b], ez[a:b])
+    for a in range(0, n, step):
+        b = min(n, a + step)
+        part = ConeArrays(*(v[a:b] for v in arrays))
         if params.shadowing:
             assert evidence is not None
-            tab, nk = shadow_limits(evidence, grid, part, params, reflectors=reflectors)
+            tab, nk = shadow_limits(
+                evidence, grid, Cones(part.x, part.y, part.theta, part.ranges), params,
+                reflectors=reflectors,
+            )  # fmt: skip
         else:
             tab = np.zeros((b - a, 1), dtype=np.float32)
             nk = np.ones(b - a, dtype=np.int64)
-        total += int(
-            apply_cones(
-                log_odds,
-                grid.origin[0],
-                grid.origin[1],
-                grid.resolution,
-                part.x,
-                part.y,
-                part.theta,
-                part.ranges,
-                params.beta,
-                params.z_max,
-                params.alpha,
-                params.sigma,
-                params.l_occ,
-                params.l_free,
-                params.l0,
-                params.clamp_min,
-                params.clamp_max,
-                _no_echo_range(params),
-                params.shadowing,
-                tab,
-                nk,
-            )  # fmt: skip
-        )
+        total += int(apply_cones(log_odds, frame, part, model, params.shadowing, tab, nk))
     return total
 
 

@@ -17,10 +17,16 @@ import math
 import numpy as np
 import pytest
 
+from ogm._kernel import ConeArrays, GridFrame
 from ogm._shadow_kernel import TILE, reflector_cells, shadow_limits
 from ogm.grid import GridSpec
 
 K_CAP = 512
+
+
+def _kernel_cones(x, y, th, r_free):
+    """The cones as the kernel takes them (the echo ranges are not read)."""
+    return ConeArrays(x, y, th, np.full((x.size, 1), np.inf), r_free)
 
 
 def _march(ev, grid, ax, ay, th, rf, beta, h, thr):
@@ -108,8 +114,8 @@ def test_limits_match_a_brute_force_march(seed, beta_deg):
     cones = _cones(rng, grid, 60)
     cx, cy, th, rf = (np.array(v, dtype=np.float64) for v in zip(*cones, strict=True))
     tiles, ends, cells = reflector_cells(ev, thr)
-    tab, nk = shadow_limits(ev, tiles, ends, cells, grid.origin[0], grid.origin[1],
-                            grid.resolution, cx, cy, th, rf, beta, h, thr, K_CAP)  # fmt: skip
+    tab, nk = shadow_limits(ev, (tiles, ends, cells), GridFrame(*grid.origin, grid.resolution),
+                            _kernel_cones(cx, cy, th, rf), beta, h, thr, K_CAP)  # fmt: skip
     n_bins = n_limited = n_differ = 0
     for c, (ax, ay, t, r) in enumerate(cones):
         lim, k, u = _march(ev, grid, ax, ay, t, r, beta, h, thr)
@@ -194,7 +200,7 @@ def test_apex_inside_a_reflector_stops_every_ray_at_the_first_sample():
     h = 0.0005
     one = np.array([0.1])
     for th in (0.0, 0.7, -2.0):
-        tab, nk = shadow_limits(ev, tiles, ends, cells, 0.0, 0.0, grid.resolution, one,
-                                one.copy(), np.array([th]), np.array([0.5]),
+        tab, nk = shadow_limits(ev, (tiles, ends, cells), GridFrame(0.0, 0.0, grid.resolution),
+                                _kernel_cones(one, one.copy(), np.array([th]), np.array([0.5])),
                                 math.radians(12.0), h, 1.0, K_CAP)  # fmt: skip
         assert np.allclose(tab[0, : nk[0]], grid.resolution - h)
