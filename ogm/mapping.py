@@ -9,6 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gwcore.frames import beam_angles, sensor_to_world
+
 from ._kernel import ConeArrays, GridFrame, InverseModel
 from .dataset import Dataset, read_dataset, sha256_of
 from .echoes import EchoTable, extract_echoes
@@ -57,13 +59,12 @@ def cones_of(ds: Dataset, echoes: EchoTable, params: MappingParams) -> Cones:
     """Every cone of the dataset, with the echoes of ``echoes`` placed in their cones."""
     n_p, n_a = ds.pose.shape[0], ds.arrangement.size
     k = params.echoes_per_direction
-    g = ds.generator_offset
-    ang = ds.pose[:, 2:3] + ds.arrangement[None, :]  # (P, A)
-    gx = ds.pose[:, 0:1] + np.cos(ang) * g[0] - np.sin(ang) * g[1]
-    gy = ds.pose[:, 1:2] + np.sin(ang) * g[0] + np.cos(ang) * g[1]
-    x = np.repeat(gx.reshape(-1), 2)
-    y = np.repeat(gy.reshape(-1), 2)
+    ang = beam_angles(ds.pose, ds.arrangement)  # (P, A)
+    apex = sensor_to_world(ds.pose, ds.arrangement, ds.generator_offset)  # (P, A, 2)
+    x = np.repeat(apex[..., 0].reshape(-1), 2)
+    y = np.repeat(apex[..., 1].reshape(-1), 2)
     th = np.stack([ang, ang + math.pi], axis=-1).reshape(-1)
+    # to [-pi, pi) by this formula, not by wrap_angle: the maps depend on these bits
     th = np.remainder(th + math.pi, 2 * math.pi) - math.pi
     ranges = np.full((n_p * n_a * 2, k), np.inf)
     fill = np.zeros(n_p * n_a * 2, dtype=np.int64)
