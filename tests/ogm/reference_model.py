@@ -11,15 +11,11 @@ import math
 
 import numpy as np
 
+from gwcore.frames import wrap_angle
 from ogm.grid import GridSpec
 from ogm.sensor_model import FREE, OCCUPIED, UNKNOWN, inverse_sensor_model
 
 Cone = tuple[float, float, float, list[float]]
-
-
-def wrap(a: np.ndarray) -> np.ndarray:
-    """Angle to [-pi, pi) (the kernel's formula)."""
-    return a - 2.0 * math.pi * np.floor((a + math.pi) / (2.0 * math.pi))
 
 
 def cone_model(
@@ -30,7 +26,7 @@ def cone_model(
     xc, yc = grid.cell_centres()
     dx, dy = xc - x, yc - y
     r = np.sqrt(dx * dx + dy * dy)
-    phi = wrap(np.arctan2(dy, dx) - th)
+    phi = wrap_angle(np.arctan2(dy, dx) - th)
     inc, state = inverse_sensor_model(r, phi, ranges, **model)  # type: ignore[arg-type]
     return inc, state, r
 
