@@ -311,7 +311,10 @@ def map_file(
     png: str | os.PathLike[str] | None = None,
     ros_prefix: str | os.PathLike[str] | None = None,
 ) -> OccupancyMap:
-    """Read a dataset, build its map and write ``map_path`` (and a PNG, a ROS map)."""
+    """Read a dataset, build its map and write ``map_path`` (and a PNG, a ROS map).
+
+    Nothing of the dataset's ``truth`` is read: the PNG shows the map alone (``gwogm
+    score --plots`` draws it against the true geometry)."""
     from .plots import write_png
     from .rosmap import write_ros_map
 
@@ -319,7 +322,7 @@ def map_file(
     m = build_map(ds, params)
     write_map(m, map_path)
     if png is not None:
-        write_png(m, png, truth=ds.truth)
+        write_png(m, png)
     if ros_prefix is not None:
         write_ros_map(m, ros_prefix)
     return m
