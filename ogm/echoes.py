@@ -20,18 +20,28 @@ import itertools
 import math
 import threading
 from collections import deque
+from collections.abc import Generator, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 
+from gwcore.frames import beam_angles, sensor_to_world, wrap_angle
+
 from .dataset import Dataset
 from .errors import MappingInputError
 from .matched import Template, analytic_xcorr, make_template, noise_power
 from .params import MappingParams
 
-__all__ = ["EchoTable", "extract_echoes", "envelopes", "find_peaks_refined", "ECHO_COLUMNS"]
+__all__ = [
+    "ECHO_COLUMNS",
+    "EchoTable",
+    "envelopes",
+    "extract_echoes",
+    "find_peaks_refined",
+    "reference_level",
+]
 
 #: Columns of the echo table, in file order.
 ECHO_COLUMNS = (
@@ -109,12 +119,6 @@ class EchoTable:
         if len(n) != 1 or len(next(iter(n))) != 1:
             raise MappingInputError(f"echo table columns differ in shape: {sorted(n)}")
         return cls(**arrs)
-
-
-def _wrap(a: float) -> float:
-    """Angle wrapped to (-pi, pi]."""
-    w = math.remainder(a, 2.0 * math.pi)
-    return math.pi if w == -math.pi else w
 
 
 def bandpass(a: np.ndarray, sample_rate: float, params: MappingParams) -> np.ndarray:
@@ -200,8 +204,21 @@ def find_peaks_refined(
     return t0 + (start + k + d) / fs, amp
 
 
-def _reference_level(ds: Dataset, p: MappingParams) -> float | None:
-    """Envelope peak that maps to 0 dB, or None for per-A-scan direct normalisation."""
+def reference_level(ds: Dataset, p: MappingParams) -> float | None:
+    """Envelope peak that maps to 0 dB (processed-envelope units of ``ascan``: the
+    envelope of the band-passed A-scan correlated with the excitation), or None for
+    per-A-scan normalisation to the direct signal.
+
+    ``p.reference_value`` when ``normalise_to`` is ``"value"`` (or ``"auto"`` with a value
+    given), else the envelope peak of the dataset's ``reference`` A-scan (``"auto"`` or
+    ``"reference"``).
+
+    Raises
+    ------
+    MappingInputError
+        The reference A-scan is all zero, or ``normalise_to="reference"`` and the file
+        has none.
+    """
     if p.normalise_to == "value" or (p.reference_value is not None and p.normalise_to == "auto"):
         return float(p.reference_value)  # type: ignore[arg-type]
     if p.normalise_to in ("auto", "reference") and ds.reference is not None:
@@ -215,6 +232,10 @@ def _reference_level(ds: Dataset, p: MappingParams) -> float | None:
             f"{ds.path}: normalise_to='reference' but the file has no 'reference' variable"
         )
     return None
+
+
+#: The former private name of :func:`reference_level` (eval/signal_plots.py uses it).
+_reference_level = reference_level
 
 
 def _template(ds: Dataset, p: MappingParams) -> Template | None:
@@ -317,6 +338,344 @@ def _process_chunk(
     return env.reshape(*lead, n_t), zr.reshape(*lead, n_t), mf.reshape(*lead, n_t)
 
 
+@dataclass(frozen=True)
+class _Setup:
+    """The per-dataset constants of one extraction (from :func:`_setup`).
+
+    Attributes
+    ----------
+    receivers : (int, int)
+        Receiver indices (file order) of R1, the larger sensor-frame x, and R2.
+    r1, r2 : (float, float)
+        m, sensor-frame offsets of R1 and R2 from the generator.
+    c : float
+        m/s, group velocity.
+    fs : float
+        Hz, sample rate.
+    t0 : float
+        s, time of sample 0.
+    dmax : float
+        s, largest inter-receiver delay of one echo, ``|R1 - R2| / c`` plus
+        ``pair_tolerance``.
+    start : int
+        First sample searched for peaks (after the dead zone and the direct signal).
+    distance : int
+        Samples, smallest spacing of two peaks on one receiver.
+    direct : ((int, int), (int, int))
+        Sample windows ``[lo, hi)`` of the direct signal at R1 and R2 (its arrival
+        plus or minus one burst).
+    reference : float or None
+        Envelope level that maps to 1 (:func:`reference_level`); None: each A-scan is
+        normalised to its own direct signal.
+    template : Template or None
+        The two-echo fit's template (:func:`_template`), None without the fit.
+    threshold : float
+        Detection threshold on the normalised envelope (1 = the reference level).
+    per_direction : int
+        Most echoes kept per (pose, arrangement, direction).
+    """
+
+    receivers: tuple[int, int]
+    r1: tuple[float, float]
+    r2: tuple[float, float]
+    c: float
+    fs: float
+    t0: float
+    dmax: float
+    start: int
+    distance: int
+    direct: tuple[tuple[int, int], tuple[int, int]]
+    reference: float | None
+    template: Template | None
+    threshold: float
+    per_direction: int
+
+
+def _receiver_pair(ds: Dataset) -> tuple[tuple[int, int], np.ndarray]:
+    """Indices of R1 and R2 (R1: the larger sensor-frame x, so it hears forward echoes
+    first) and the receiver offsets from the generator, (2, 2) m, file order.
+
+    Raises
+    ------
+    MappingInputError
+        Not two receivers, or both at the same sensor-frame x.
+    """
+    rx = ds.receiver_offset - ds.generator_offset
+    if rx.shape[0] != 2:
+        raise MappingInputError(f"{ds.path}: need exactly 2 receivers, found {rx.shape[0]}")
+    if rx[0, 0] == rx[1, 0]:
+        raise MappingInputError(
+            f"{ds.path}: receivers share sensor-frame x = {rx[0, 0]} m; the side of an echo "
+            "cannot be told"
+        )
+    return ((0, 1) if rx[0, 0] > rx[1, 0] else (1, 0)), rx
+
+
+def _window(t: float, half: float, t0: float, fs: float) -> tuple[int, int]:
+    """Sample window ``[lo, hi)`` of the times ``t - half .. t + half`` (s), clipped at
+    sample 0; ``t0`` s, the time of sample 0, ``fs`` Hz."""
+    return max(0, int((t - half - t0) * fs)), int((t + half - t0) * fs) + 1
+
+
+def _setup(ds: Dataset, p: MappingParams) -> _Setup:
+    """The constants of an extraction: receiver geometry, gates, normalisation and
+    template (``p`` resolved, :meth:`MappingParams.resolved`).
+
+    Raises
+    ------
+    MappingInputError
+        As :func:`_receiver_pair` and :func:`reference_level`, or the direct signal lies
+        in the dead zone with no reference level to normalise to.
+    """
+    assert p.group_velocity is not None and p.dead_zone is not None
+    assert p.min_separation is not None
+    c, fs, t0 = p.group_velocity, ds.sample_rate, float(ds.time[0])
+    (i1, i2), rx = _receiver_pair(ds)
+    (x1, y1), (x2, y2) = rx[i1], rx[i2]
+    burst = ds.excitation.size / fs  # s
+    t_direct = np.hypot(rx[:, 0], rx[:, 1]) / c  # s, per receiver
+    gate_t = max(p.dead_zone, float(t_direct.max()) + burst)
+    direct = (_window(t_direct[i1], burst, t0, fs), _window(t_direct[i2], burst, t0, fs))
+    ref = reference_level(ds, p)
+    tpl = _template(ds, p)
+    if ref is None and p.dead_zone >= float(t_direct.min()) + burst:
+        raise MappingInputError(
+            f"{ds.path}: the direct signal lies in the dead zone ({p.dead_zone} s) and the "
+            "file has no 'reference'; give reference_value"
+        )
+    return _Setup(
+        receivers=(i1, i2),
+        r1=(x1, y1),
+        r2=(x2, y2),
+        c=c,
+        fs=fs,
+        t0=t0,
+        dmax=float(np.hypot(x1 - x2, y1 - y2)) / c + p.pair_tolerance,
+        start=max(0, int(math.ceil((gate_t - t0) * fs))),
+        distance=int(round(p.min_separation * fs)),
+        direct=direct,
+        reference=ref,
+        template=tpl,
+        threshold=p.threshold,
+        per_direction=p.echoes_per_direction,
+    )
+
+
+@dataclass(frozen=True)
+class _Beam:
+    """The processed A-scans of one (pose, arrangement), receivers in file order.
+
+    ``env`` is in processed-envelope units (:func:`reference_level`); ``normalised``,
+    with one reference level, is ``env`` divided by it (None otherwise); ``noise`` the
+    robust noise RMS of ``env`` per receiver, same units; ``mf`` and ``mf_noise`` the
+    matched-filter output and its noise power (:func:`ogm.matched.noise_power`), with a
+    template only.
+    """
+
+    pose: int
+    arrangement: int
+    env: np.ndarray  # (R, T)
+    normalised: np.ndarray | None  # (R, T)
+    noise: np.ndarray  # (R,)
+    mf: np.ndarray | None  # (R, T) complex
+    mf_noise: np.ndarray | None  # (R,)
+
+
+@dataclass(frozen=True)
+class _Block:
+    """The processed A-scans of consecutive poses ``first, first + 1, ...``; arrays
+    (k, A, R, T) or (k, A, R), as the fields of :class:`_Beam`."""
+
+    first: int
+    env: np.ndarray
+    normalised: np.ndarray | None
+    noise: np.ndarray
+    mf: np.ndarray | None
+    mf_noise: np.ndarray | None
+
+    def beams(self) -> Iterator[_Beam]:
+        """The block's beams, by pose then arrangement."""
+        for j, ia in itertools.product(range(self.env.shape[0]), range(self.env.shape[1])):
+            yield _Beam(
+                pose=self.first + j,
+                arrangement=ia,
+                env=self.env[j, ia],
+                normalised=None if self.normalised is None else self.normalised[j, ia],
+                noise=self.noise[j, ia],
+                mf=None if self.mf is None else self.mf[j, ia],
+                mf_noise=None if self.mf_noise is None else self.mf_noise[j, ia],
+            )
+
+
+class _InOrder:
+    """The items of an iterator handed to jobs on any thread in job order: job k waits
+    until k items have been read, then reads item k."""
+
+    def __init__(self, items: Iterator[tuple[int, np.ndarray]]) -> None:
+        self._items = items
+        self._reads = 0
+        self._turn = threading.Condition()
+
+    def read(self, k: int) -> tuple[int, np.ndarray] | None:
+        """Item ``k`` (None past the last)."""
+        with self._turn:
+            self._turn.wait_for(lambda: self._reads == k)
+            item = next(self._items, None)
+            self._reads += 1
+            self._turn.notify_all()
+        return item
+
+
+def _read_and_process(
+    reader: _InOrder, k: int, ds: Dataset, p: MappingParams, s: _Setup
+) -> tuple[int, np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None] | None:
+    """Block ``k`` of the A-scans read (in job order) and processed: first pose index,
+    envelopes, the real part of the excitation correlation, the matched-filter output
+    and, with one reference level, the normalised envelopes (:func:`_process_chunk`);
+    None past the last block."""
+    item = reader.read(k)
+    if item is None:
+        return None
+    env, zr, mf = _process_chunk(item[1], ds.excitation, s.fs, p, s.template)
+    # with one reference level, every envelope normalised here (the same quotients)
+    return item[0], env, zr, mf, None if s.reference is None else env / s.reference
+
+
+def _noise_rms(zr: np.ndarray) -> np.ndarray:
+    """Robust RMS of the noise envelope from the real part ``zr`` of an analytic
+    correlation (last axis time), ``sqrt(2) * 1.4826 * median(|zr|)``, units of ``zr``."""
+    med = np.median(np.abs(zr), axis=-1, overwrite_input=True)
+    return math.sqrt(2.0) * 1.4826 * med
+
+
+def _blocks(ds: Dataset, p: MappingParams, s: _Setup) -> Generator[_Block, None, None]:
+    """The processed blocks of A-scans (16 poses each), in pose order.
+
+    ``PREFETCH`` worker threads read and process the next blocks (FFTs and compiled
+    loops, which release the GIL) while the caller picks, splits and pairs the peaks of
+    the current one. Job k reads block k and its result is used k-th, and every block
+    is processed alone and the same way, so the result does not depend on the threads.
+    The noise estimates are computed here, on the caller's thread, beside the workers'
+    FFTs (``np.median`` releases the GIL). On the way out (close the generator, e.g.
+    with :func:`contextlib.closing`) the pool is shut down first, then the file closed,
+    also after an error.
+    """
+    chunks = ds.ascan.iter_chunks(16)
+    reader = _InOrder(chunks)
+    jobs = itertools.count()
+    with contextlib.closing(chunks), ThreadPoolExecutor(max_workers=PREFETCH) as pool:
+        pending = deque(
+            pool.submit(_read_and_process, reader, next(jobs), ds, p, s) for _ in range(PREFETCH)
+        )
+        while (done := pending.popleft().result()) is not None:
+            pending.append(pool.submit(_read_and_process, reader, next(jobs), ds, p, s))
+            first, env, zr, mf, normalised = done
+            mf_noise = None if mf is None or s.template is None else noise_power(mf, s.template)
+            yield _Block(first, env, normalised, _noise_rms(zr), mf, mf_noise)
+
+
+def _levels(ds: Dataset, s: _Setup, beam: _Beam) -> tuple[float, float]:
+    """Envelope levels that map to 1 at R1 and R2 (processed-envelope units): the
+    reference level, or else each receiver's direct-signal peak.
+
+    Raises
+    ------
+    MappingInputError
+        No direct signal (an all-zero window) to normalise to.
+    """
+    if s.reference is not None:
+        return s.reference, s.reference
+    levels = []
+    for ir, (lo, hi) in zip(s.receivers, s.direct, strict=True):
+        lev = float(beam.env[ir, lo:hi].max()) if hi > lo else 0.0
+        if not lev > 0:
+            raise MappingInputError(
+                f"{ds.path}: pose {beam.pose} arrangement {beam.arrangement}: no direct "
+                "signal to normalise to; give reference_value"
+            )
+        levels.append(lev)
+    return levels[0], levels[1]
+
+
+_Peaks = tuple[np.ndarray, np.ndarray]  # times s, normalised envelope peaks
+
+
+def _peaks(s: _Setup, beam: _Beam, levels: tuple[float, float]) -> tuple[_Peaks, _Peaks]:
+    """Refined envelope peaks (:func:`find_peaks_refined`) of R1 and R2 on the
+    envelopes normalised to ``levels``: times s, amplitudes (1 = the level)."""
+
+    def of(ir: int, level: float) -> _Peaks:
+        env = beam.env[ir] / level if beam.normalised is None else beam.normalised[ir]
+        return find_peaks_refined(
+            env, s.t0, s.fs, height=s.threshold, distance=s.distance, start=s.start
+        )
+
+    (i1, i2), (lev1, lev2) = s.receivers, levels
+    return of(i1, lev1), of(i2, lev2)
+
+
+def _first_arrivals(s: _Setup, beam: _Beam, peaks: tuple[_Peaks, _Peaks]) -> tuple[_Peaks, _Peaks]:
+    """The peaks of R1 and R2 with merged pairs replaced by their first arrival where
+    both receivers agree (:func:`_split`, :func:`_agree`); times s."""
+    assert s.template is not None and beam.mf is not None and beam.mf_noise is not None
+    split = tuple(
+        _split(beam.mf[ir], s.template, float(beam.mf_noise[ir]), t, a, s.t0, s.fs, s.threshold)
+        for ir, (t, a) in zip(s.receivers, peaks, strict=True)
+    )
+    return _agree(split[0], peaks[0], split[1], peaks[1], s.dmax)
+
+
+#: A detected echo before its world position, the columns _ROW_COLUMNS: pose,
+#: arrangement, direction, range (m), amplitude (1 = reference), t1 and t2 (s), snr_db (dB).
+_Row = tuple[int, int, int, float, float, float, float, float]
+_ROW_COLUMNS = ECHO_COLUMNS[:8]
+
+
+def _rows(
+    s: _Setup,
+    beam: _Beam,
+    found: list[tuple[int, float, float, float, float, int]],
+    levels: tuple[float, float],
+) -> list[_Row]:
+    """The rows of one beam's paired echoes (:func:`_pair`): forward first, each side
+    by range (m) and cut to ``per_direction``; the SNR (dB) from the noise RMS of the
+    receiver that heard the echo first."""
+    rows: list[_Row] = []
+    for direction in (1, -1):
+        sel = sorted((e for e in found if e[0] == direction), key=lambda e: e[1])
+        for _, z, t1, t2, amp, first in sel[: s.per_direction]:
+            noise = float(beam.noise[s.receivers[first]]) / levels[first]
+            snr = 20.0 * math.log10(amp / noise) if noise > 0 else math.inf
+            rows.append((beam.pose, beam.arrangement, direction, z, amp, t1, t2, snr))
+    return rows
+
+
+def _beam_rows(ds: Dataset, s: _Setup, beam: _Beam) -> list[_Row]:
+    """The echoes of one (pose, arrangement): normalise, find the peaks of both
+    receivers, split merged pairs, pair the receivers into a direction and a range."""
+    levels = _levels(ds, s, beam)
+    (ta, aa), (tb, ab) = _peaks(s, beam, levels)
+    if s.template is not None:
+        (ta, aa), (tb, ab) = _first_arrivals(s, beam, ((ta, aa), (tb, ab)))
+    found = _pair(ta, aa, tb, ab, s.c, s.r1, s.r2, s.dmax, 0.5 / s.fs)
+    return _rows(s, beam, found, levels)
+
+
+def _echo_table(ds: Dataset, rows: list[_Row]) -> EchoTable:
+    """The echo table of the rows, with the generator's world position (m) and the
+    beam's world direction (rad, + pi backward, wrapped to (-pi, pi]) of each."""
+    cols = [list(c) for c in zip(*rows, strict=True)] if rows else [[] for _ in _ROW_COLUMNS]
+    table: dict[str, Any] = dict(zip(_ROW_COLUMNS, cols, strict=True))
+    pose = np.asarray(table["pose"], dtype=np.intp)
+    arr = np.asarray(table["arrangement"], dtype=np.intp)
+    back = np.asarray(table["direction"], dtype=np.int64) < 0
+    gen = sensor_to_world(ds.pose, ds.arrangement, ds.generator_offset)[pose, arr]
+    beam = beam_angles(ds.pose, ds.arrangement)[pose, arr]
+    table["x"], table["y"] = gen[:, 0], gen[:, 1]
+    table["theta"] = wrap_angle(beam + np.where(back, math.pi, 0.0))
+    return EchoTable.from_columns(table)
+
+
 def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTable:
     """Echoes of every A-scan of a dataset.
 
@@ -339,125 +698,13 @@ def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTabl
         the dead zone with no reference to normalise to, or a parameter out of range.
     """
     p = (params or MappingParams.from_dataset(ds)).resolved(ds)
-    assert p.group_velocity is not None and p.dead_zone is not None
-    assert p.min_separation is not None
-    c = p.group_velocity
-    fs = ds.sample_rate
-    rx = ds.receiver_offset - ds.generator_offset
-    if rx.shape[0] != 2:
-        raise MappingInputError(f"{ds.path}: need exactly 2 receivers, found {rx.shape[0]}")
-    i1, i2 = (0, 1) if rx[0, 0] > rx[1, 0] else (1, 0)
-    if rx[0, 0] == rx[1, 0]:
-        raise MappingInputError(
-            f"{ds.path}: receivers share sensor-frame x = {rx[0, 0]} m; the side of an echo "
-            "cannot be told"
-        )
-    (x1, y1), (x2, y2) = rx[i1], rx[i2]
-    dmax = float(np.hypot(x1 - x2, y1 - y2)) / c + p.pair_tolerance
-    burst = ds.excitation.size / fs
-    t_direct = np.hypot(rx[:, 0], rx[:, 1]) / c
-    t0 = float(ds.time[0])
-    gate_t = max(p.dead_zone, float(t_direct.max()) + burst)
-    start = max(0, int(math.ceil((gate_t - t0) * fs)))
-    distance = int(round(p.min_separation * fs))
-    ref = _reference_level(ds, p)
-    tpl = _template(ds, p)
-    if ref is None and p.dead_zone >= float(t_direct.min()) + burst:
-        raise MappingInputError(
-            f"{ds.path}: the direct signal lies in the dead zone ({p.dead_zone} s) and the "
-            "file has no 'reference'; give reference_value"
-        )
-    thr = p.threshold
-    nmax = p.echoes_per_direction
-    cols: dict[str, list[Any]] = {k: [] for k in ECHO_COLUMNS}
-    chunks = ds.ascan.iter_chunks(16)
-    turn = threading.Condition()
-    reads = [0]  # blocks read so far
-
-    def read_and_process(k: int) -> tuple[int, tuple[Any, ...]] | None:
-        """Read block ``k`` of the file (jobs read in their submission order, one at a
-        time, whichever thread runs them) and process it; None past the last block."""
-        with turn:
-            turn.wait_for(lambda: reads[0] == k)
-            item = next(chunks, None)
-            reads[0] += 1
-            turn.notify_all()
-        if item is None:
-            return None
-        env, zr, mf = _process_chunk(item[1], ds.excitation, fs, p, tpl)
-        # with one reference level, every envelope normalised here (the same quotients)
-        return item[0], (env, zr, mf, None if ref is None else env / ref)
-
-    # PREFETCH worker threads read and process the next blocks (FFTs and compiled loops,
-    # which release the GIL) while this thread picks, splits and pairs the peaks of the
-    # current one. Job k reads block k and its result is used k-th, and every block is
-    # processed alone and the same way, so the result does not depend on the threads.
-    # On the way out the pool is shut down first, then the generator (and the file it
-    # holds open) closed, also after an error.
-    jobs = itertools.count()
-    with contextlib.closing(chunks), ThreadPoolExecutor(max_workers=PREFETCH) as pool:
-        pending = deque(pool.submit(read_and_process, next(jobs)) for _ in range(PREFETCH))
-        while (done := pending.popleft().result()) is not None:
-            pending.append(pool.submit(read_and_process, next(jobs)))
-            ip0, (env_chunk, zr_chunk, mf_chunk, envn_chunk) = done
-            # the noise estimates here, beside the worker's FFTs (np.median releases the GIL)
-            med = np.median(np.abs(zr_chunk), axis=-1, overwrite_input=True)
-            noise_chunk = math.sqrt(2.0) * 1.4826 * med
-            mf_noise = None if mf_chunk is None or tpl is None else noise_power(mf_chunk, tpl)
-            for j in range(env_chunk.shape[0]):
-                ip = ip0 + j
-                env_all, noise_all = env_chunk[j], noise_chunk[j]
-                px, py, head = ds.pose[ip]
-                for ia, arr in enumerate(ds.arrangement):
-                    ang = head + arr
-                    ca, sa = math.cos(ang), math.sin(ang)
-                    g = ds.generator_offset
-                    gx, gy = px + ca * g[0] - sa * g[1], py + sa * g[0] + ca * g[1]
-                    levels = []
-                    for ir in (i1, i2):
-                        if ref is not None:
-                            levels.append(ref)
-                            continue
-                        lo = max(0, int((t_direct[ir] - burst - t0) * fs))
-                        hi = int((t_direct[ir] + burst - t0) * fs) + 1
-                        lev = float(env_all[ia, ir, lo:hi].max()) if hi > lo else 0.0
-                        if not lev > 0:
-                            raise MappingInputError(
-                                f"{ds.path}: pose {ip} arrangement {ia}: no direct signal to "
-                                "normalise to; give reference_value"
-                            )
-                        levels.append(lev)
-                    (ta, aa), (tb, ab) = (
-                        find_peaks_refined(
-                            env_all[ia, ir] / lev if envn_chunk is None else envn_chunk[j, ia, ir],
-                            t0,
-                            fs,
-                            height=thr,
-                            distance=distance,
-                            start=start,
-                        )
-                        for ir, lev in zip((i1, i2), levels, strict=True)
-                    )
-                    if tpl is not None:
-                        assert mf_chunk is not None and mf_noise is not None
-                        n1, n2 = (float(mf_noise[j, ia, i]) for i in (i1, i2))
-                        split1 = _split(mf_chunk[j, ia, i1], tpl, n1, ta, aa, t0, fs, thr)
-                        split2 = _split(mf_chunk[j, ia, i2], tpl, n2, tb, ab, t0, fs, thr)
-                        (ta, aa), (tb, ab) = _agree(split1, (ta, aa), split2, (tb, ab), dmax)
-                    found = _pair(ta, aa, tb, ab, c, (x1, y1), (x2, y2), dmax, 0.5 / fs)
-                    for direction in (1, -1):
-                        sel = sorted((e for e in found if e[0] == direction), key=lambda e: e[1])
-                        for _, z, t1, t2, amp, first in sel[:nmax]:
-                            noise = float(noise_all[ia, (i1, i2)[first]]) / levels[first]
-                            snr = 20.0 * math.log10(amp / noise) if noise > 0 else math.inf
-                            theta = _wrap(ang + (0.0 if direction > 0 else math.pi))
-                            for k, v in (
-                                    ("pose", ip), ("arrangement", ia), ("direction", direction),
-                                    ("range", z), ("amplitude", amp), ("t1", t1), ("t2", t2),
-                                    ("snr_db", snr), ("x", gx), ("y", gy), ("theta", theta),
-                                ):  # fmt: skip
-                                cols[k].append(v)
-    return EchoTable.from_columns(cols)
+    s = _setup(ds, p)
+    rows: list[_Row] = []
+    with contextlib.closing(_blocks(ds, p, s)) as blocks:
+        for block in blocks:
+            for beam in block.beams():
+                rows.extend(_beam_rows(ds, s, beam))
+    return _echo_table(ds, rows)
 
 
 def _range(t: float, c: float, xr: float, yr: float, direction: int) -> float:
