@@ -129,3 +129,57 @@ def test_params_from_scenario_mapping_table(tmp_path):
 def test_bad_params_raise(kw):
     with pytest.raises(MappingInputError, match=next(iter(kw))):
         ogm.MappingParams(**kw)
+
+
+def test_reference_level_is_the_reference_echo_envelope_peak(tmp_path):
+    """The reference A-scan is one burst of amplitude 1, so its processed envelope peaks
+    at the excitation's energy (the autocorrelation at lag 0; the band-pass passes the
+    128 kHz burst almost unchanged)."""
+    from ogm import echoes
+
+    ds = ogm.read_dataset(synth.write_dataset(tmp_path / "r.h5", np.array([[0.4, 0.5, 0.0]])))
+    level = echoes.reference_level(ds, ogm.MappingParams())
+    assert level == pytest.approx(float(np.sum(synth.excitation() ** 2)), rel=0.02)
+    assert echoes.reference_level(ds, ogm.MappingParams(normalise_to="direct")) is None
+    given = ogm.MappingParams(normalise_to="value", reference_value=2.5)
+    assert echoes.reference_level(ds, given) == 2.5
+    assert "reference_level" in echoes.__all__
+    assert echoes._reference_level is echoes.reference_level  # the old name, still in use
+
+
+def test_reference_level_without_reference(tmp_path):
+    from ogm import echoes
+
+    poses = np.array([[0.4, 0.5, 0.0]])
+    p = synth.write_dataset(tmp_path / "n.h5", poses, with_reference=False)
+    ds = ogm.read_dataset(p)
+    assert echoes.reference_level(ds, ogm.MappingParams()) is None  # auto: direct signal
+    with pytest.raises(MappingInputError, match="no 'reference'"):
+        echoes.reference_level(ds, ogm.MappingParams(normalise_to="reference"))
+
+
+def test_world_columns_follow_pose_and_generator_offset(tmp_path):
+    """x, y: the generator's world position (pose + R(heading + arrangement) offset);
+    theta: the beam's world direction, + pi backward, wrapped to (-pi, pi]. Shifting the
+    generator and both receivers by the same sensor-frame vector moves x, y only."""
+    import h5py
+
+    poses = np.array([[0.4, 0.5, 3.0], [0.7, 0.4, -3.1], [0.6, 0.5, 1.6]])
+    arrs = (0.0, math.pi / 2)
+    path = synth.write_dataset(tmp_path / "h.h5", poses, arrangements=arrs)
+    plain = ogm.extract_echoes(ogm.read_dataset(path))
+    g = np.array([0.01, -0.02])
+    with h5py.File(path, "r+") as f:
+        f["generator_offset"][...] = g
+        f["receiver_offset"][...] = f["receiver_offset"][()] + g
+    e = ogm.extract_echoes(ogm.read_dataset(path))
+    assert len(e) >= 6 and {-1, 1} <= set(e.direction.tolist())
+    for k in ("pose", "arrangement", "direction", "range", "t1", "t2", "amplitude"):
+        np.testing.assert_array_equal(getattr(e, k), getattr(plain, k), err_msg=k)
+    for i in range(len(e)):
+        pose, arr = poses[e.pose[i]], arrs[e.arrangement[i]]
+        np.testing.assert_allclose((e.x[i], e.y[i]), synth.sensor_world(pose, arr, g), atol=1e-12)
+        w = math.remainder(pose[2] + arr + (0.0 if e.direction[i] > 0 else math.pi), 2 * math.pi)
+        assert e.theta[i] == (math.pi if w == -math.pi else w)
+    assert np.all((e.theta > -math.pi) & (e.theta <= math.pi))
+    assert np.ptp(e.x - plain.x) > 0.005  # the offset did move the generator
