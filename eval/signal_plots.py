@@ -60,7 +60,7 @@ def _processed(
 ) -> tuple[np.ndarray, np.ndarray, float]:
     from scipy.signal import butter, sosfiltfilt
 
-    from ogm.echoes import _reference_level, envelopes
+    from ogm.echoes import envelopes, reference_level
 
     sos = butter(
         params.filter_order,
@@ -71,7 +71,7 @@ def _processed(
     )
     filtered = sosfiltfilt(sos, np.asarray(block, dtype=np.float64), axis=-1)
     env, _noise = envelopes(block, ds.excitation, ds.sample_rate, params)
-    ref = _reference_level(ds, params)
+    ref = reference_level(ds, params)
     if ref is None:  # no reference: normalise to the largest envelope shown
         ref = float(env.max()) or 1.0
     return filtered, env / ref, ref

@@ -8,7 +8,7 @@ Layout (docs/design.md, "Map file"):
 - ``log_odds`` (ny, nx) float32, row 0 at the bottom, with attributes ``origin`` (2,)
   float64 m (world position of the lower-left corner of cell (0, 0)) and
   ``resolution`` float64 m;
-- group ``echoes``: one 1-D dataset per column of :data:`ECHO_COLUMNS`, all of one
+- group ``echoes``: one 1-D dataset per column of :data:`ECHO_DTYPES`, all of one
   length.
 
 The floor knows the arrays, not what ogm makes of them: :mod:`ogm.mapfile` turns a
@@ -30,7 +30,7 @@ from .h5 import open_checked, plain, real_scalar, text_attr
 __all__ = [
     "MAP_FORMAT",
     "MAP_FORMAT_VERSION",
-    "ECHO_COLUMNS",
+    "ECHO_DTYPES",
     "PARAM_PREFIX",
     "MapContent",
     "write_map_content",
@@ -42,7 +42,7 @@ MAP_FORMAT_VERSION = 1
 #: Prefix of the root attributes that hold mapping parameters.
 PARAM_PREFIX = "param_"
 #: Columns of the echo table, in file order, with their dtypes (docs/mapping.md).
-ECHO_COLUMNS: dict[str, Any] = {
+ECHO_DTYPES: dict[str, Any] = {
     "pose": np.int32,
     "arrangement": np.int32,
     "direction": np.int8,
@@ -66,7 +66,7 @@ class MapContent:
     log_odds : (ny, nx) float32
     origin : (x0, y0) m, lower-left corner of cell (0, 0)
     resolution : m, cell size
-    echoes : column -> 1-D array (:data:`ECHO_COLUMNS`)
+    echoes : column -> 1-D array (:data:`ECHO_DTYPES`)
     params : mapping parameters (name -> value), without the prefix
     source_dataset : path of the dataset the map was made from
     source_sha256 : SHA-256 of that file
@@ -150,11 +150,11 @@ def _echoes(f: Any, p: str) -> dict[str, np.ndarray]:
     if "echoes" not in f or not isinstance(f["echoes"], h5py.Group):
         raise MapFormatError(f"{p}: missing 'echoes'")
     g = f["echoes"]
-    missing = [c for c in ECHO_COLUMNS if c not in g]
+    missing = [c for c in ECHO_DTYPES if c not in g]
     if missing:
         raise MapFormatError(f"{p}: echo table lacks columns {missing}")
     cols: dict[str, np.ndarray] = {}
-    for name, dt in ECHO_COLUMNS.items():
+    for name, dt in ECHO_DTYPES.items():
         d = g[name]
         want = np.dtype(dt).kind
         ok_kind = d.dtype.kind in ("iu" if want in "iu" else "fiu")

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from gwcore.frames import beam_angles, sensor_to_world, wrap_angle
+from gwcore.map_file import ECHO_DTYPES
 
 from .dataset import Dataset
 from .errors import MappingInputError
@@ -43,21 +44,8 @@ __all__ = [
     "reference_level",
 ]
 
-#: Columns of the echo table, in file order.
-ECHO_COLUMNS = (
-    "pose",
-    "arrangement",
-    "direction",
-    "range",
-    "amplitude",
-    "t1",
-    "t2",
-    "snr_db",
-    "x",
-    "y",
-    "theta",
-)
-_DTYPES = {"pose": np.int32, "arrangement": np.int32, "direction": np.int8}
+#: Columns of the echo table, in file order (the map format's, ``gwcore.map_file``).
+ECHO_COLUMNS = tuple(ECHO_DTYPES)
 #: Blocks of poses read and processed ahead of the peak picking (worker threads; 2 was
 #: no faster on 2 cores: the FFTs and compiled loops of one block use both).
 PREFETCH = 1
@@ -114,7 +102,7 @@ class EchoTable:
         missing = [c for c in ECHO_COLUMNS if c not in cols]
         if missing:
             raise MappingInputError(f"echo table lacks columns {missing}")
-        arrs = {c: np.asarray(cols[c], dtype=_DTYPES.get(c, np.float64)) for c in ECHO_COLUMNS}
+        arrs = {c: np.asarray(cols[c], dtype=ECHO_DTYPES[c]) for c in ECHO_COLUMNS}
         n = {a.shape for a in arrs.values()}
         if len(n) != 1 or len(next(iter(n))) != 1:
             raise MappingInputError(f"echo table columns differ in shape: {sorted(n)}")
@@ -235,7 +223,6 @@ def reference_level(ds: Dataset, p: MappingParams) -> float | None:
 
 
 #: The former private name of :func:`reference_level` (eval/signal_plots.py uses it).
-_reference_level = reference_level
 
 
 def _template(ds: Dataset, p: MappingParams) -> Template | None:

@@ -144,7 +144,6 @@ def test_reference_level_is_the_reference_echo_envelope_peak(tmp_path):
     given = ogm.MappingParams(normalise_to="value", reference_value=2.5)
     assert echoes.reference_level(ds, given) == 2.5
     assert "reference_level" in echoes.__all__
-    assert echoes._reference_level is echoes.reference_level  # the old name, still in use
 
 
 def test_reference_level_without_reference(tmp_path):
