@@ -111,24 +111,22 @@ def parse_tolerance(text: str) -> tuple[str, float, bool]:
     """``metric=value`` -> (metric, value, relative): ``10%`` is relative (0.10), a plain
     number absolute (in the metric's unit)."""
     if "=" not in text:
-        raise EvalInputError(
-            f"--tolerance {text!r}: expected metric=value, e.g. range.sigma_mm=10%"
-        )
+        raise EvalInputError(f"{text!r}: expected metric=value, e.g. range.sigma_mm=10%")
     metric, _, value = text.partition("=")
     metric, value = metric.strip(), value.strip()
     if metric not in DEFAULT_TOLERANCES:
         raise BaselineFormatError(
-            f"--tolerance: unknown metric {metric!r}; known: {', '.join(DEFAULT_TOLERANCES)}"
+            f"{text!r}: unknown metric {metric!r}; known: {', '.join(DEFAULT_TOLERANCES)}"
         )
     rel = value.endswith("%")
     try:
         v = float(value[:-1]) / 100.0 if rel else float(value)
     except ValueError:
         raise EvalInputError(
-            f"--tolerance {text!r}: {value!r} is not a number (or a percentage like 10%)"
+            f"{text!r}: {value!r} is not a number (or a percentage like 10%)"
         ) from None
     if not (math.isfinite(v) and v >= 0):
-        raise EvalInputError(f"--tolerance {text!r}: tolerance must be a non-negative number")
+        raise EvalInputError(f"{text!r}: tolerance must be a non-negative number")
     return metric, v, rel
 
 
@@ -143,6 +141,8 @@ def make_baseline(
     tolerances : metric -> (value, relative); replaces that metric's default allowance
 
     Metrics undefined in ``scores`` (null) are left out: there is nothing to compare with.
+    Scores that define none of the gated metrics raise :class:`BaselineFormatError`: the
+    baseline would check nothing.
     """
     tolerances = tolerances or {}
     metrics: dict[str, Any] = {}
@@ -154,6 +154,10 @@ def make_baseline(
             t, is_rel = tolerances[name]
             rel, ab = (t, 0.0) if is_rel else (0.0, t)
         metrics[name] = {"value": v, "better": better, "rel": rel, "abs": ab}
+    if not metrics:
+        raise BaselineFormatError(
+            "the scores define none of the gated metrics; a baseline of them would check nothing"
+        )
     inputs = scores.get("inputs", {}) if isinstance(scores, dict) else {}
     source = {k: inputs.get(k) for k in ("scenario_id", "seed", "software", "dataset_sha256")}
     return {
@@ -199,6 +203,19 @@ def _validate(doc: Any, src: str) -> None:
             raise BaselineFormatError(
                 f"{src}: metric {name!r}: better is {m['better']!r}; expected one of {_BETTER}"
             )
+        for key in ("value", "rel", "abs"):
+            if not _is_finite_number(m[key]) or (key != "value" and m[key] < 0):
+                need = "a finite number" if key == "value" else "a finite number >= 0"
+                raise BaselineFormatError(
+                    f"{src}: metric {name!r}: {key} is {m[key]!r}; expected {need}"
+                )
+    if not metrics:
+        raise BaselineFormatError(f"{src}: baseline gates no metric; it would check nothing")
+
+
+def _is_finite_number(v: Any) -> bool:
+    """An int or float (not a bool, a string, a list or null) that is finite."""
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def check(scores: dict[str, Any], baseline: dict[str, Any]) -> list[Regression]:

@@ -235,9 +235,9 @@ def study(
     import scenarios
 
     if executor not in ("process", "dask"):
-        raise EvalInputError(f"--executor must be 'process' or 'dask' (got {executor!r})")
+        raise EvalInputError(f"executor must be 'process' or 'dask' (got {executor!r})")
     if seed < 0:
-        raise EvalInputError(f"--seed must be a non-negative integer (got {seed})")
+        raise EvalInputError(f"seed must be a non-negative integer (got {seed})")
     grid_axes: dict[str, list[Any]] = {k: list(v) for k, v in axes.items()}
     points = grid_points(grid_axes)
     base = dict(overrides or {})

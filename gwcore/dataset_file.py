@@ -132,6 +132,34 @@ class DatasetContent:
     truth_pose: NDArray[np.float64] | None = None
 
 
+def _lock_part(part: Path) -> int:
+    """Open ``part`` (created empty if missing, never truncated) and take an exclusive
+    flock on it; returns the descriptor that holds the lock. Another process holding it
+    raises :class:`~gwcore.errors.OutputError` at once."""
+    import fcntl
+
+    for _ in range(10):
+        try:
+            fd = os.open(part, os.O_RDWR | os.O_CREAT, 0o666)
+        except OSError as e:
+            raise OutputError(f"{part}: cannot open ({e.strerror})") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise OutputError(
+                f"{part}: another run is writing this dataset; wait for it or choose "
+                "another output"
+            ) from None
+        try:  # the holder may have renamed the file away before we locked it
+            if os.path.samestat(os.fstat(fd), os.stat(part)):
+                return fd
+        except FileNotFoundError:
+            pass
+        os.close(fd)
+    raise OutputError(f"{part}: the file keeps changing under this run")
+
+
 class DatasetWriter:
     """Write a dataset pose by pose.
 
@@ -142,6 +170,7 @@ class DatasetWriter:
     def __init__(self, f: Any, path: Path) -> None:
         self._f = f
         self.path = path
+        self._lock: int | None = None  # the fd holding the writer's flock
 
     # ---- construction ------------------------------------------------------------------
     @classmethod
@@ -158,20 +187,27 @@ class DatasetWriter:
         part = part_path(path)
         if not path.parent.is_dir():
             raise OutputError(f"{path}: output folder does not exist")
-        if resume and part.exists():
+        # One writer per file: an exclusive flock on PATH.part, taken before the file is
+        # read or truncated (another run holding it is refused at once; the kernel
+        # releases it when its holder dies, so a killed run can still be resumed). HDF5's
+        # own lock is off because this one stands for it.
+        lock = _lock_part(part)
+        if resume and part.stat().st_size > 0:
             try:
-                f = h5py.File(part, "r+")
+                f = h5py.File(part, "r+", locking=False)
             except OSError:
                 f = None
             if f is not None:
                 for key in ("scenario_toml", "seed", "software"):
                     if f.attrs.get(key) != content.attrs.get(key):
                         f.close()
+                        os.close(lock)
                         raise OutputError(
                             f"{part}: cannot resume, its {key} differs from this run's; "
                             "delete it or run without resume"
                         )
                 w = cls(f, path)
+                w._lock = lock
                 try:
                     w._truncate_to_progress()
                     w._check_finished_poses()
@@ -179,15 +215,19 @@ class DatasetWriter:
                 except (OSError, KeyError, ValueError):
                     # killed mid-write beyond repair: the poses are recomputed from 0
                     f.close()
-        f = h5py.File(part, "w", track_order=True)
         try:
+            f = h5py.File(part, "w", track_order=True, locking=False)
             cls._create(f, content)
         except BaseException:
-            f.close()
+            if "f" in locals():
+                f.close()
             part.unlink(missing_ok=True)
+            os.close(lock)
             raise
         f.flush()
-        return cls(f, path)
+        w = cls(f, path)
+        w._lock = lock
+        return w
 
     @staticmethod
     def _create(f: Any, dc: DatasetContent) -> None:
@@ -342,12 +382,19 @@ class DatasetWriter:
         del self._f.attrs[ROWS_ATTR]
         self._f.close()
         os.replace(part_path(self.path), self.path)
+        self._unlock()
         return self.path
+
+    def _unlock(self) -> None:
+        if self._lock is not None:
+            os.close(self._lock)
+            self._lock = None
 
     def close(self) -> None:
         """Close without finishing (the partial file stays for ``--resume``)."""
         if self._f.id.valid:
             self._f.close()
+        self._unlock()
 
 
 def _read_table(group: Any) -> dict[str, np.ndarray]:

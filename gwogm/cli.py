@@ -3,15 +3,21 @@
 Each command group lives in its own module with a ``register(subparsers)`` function;
 heavy imports happen inside the command handlers. Exit codes (docs/design.md): 0 success,
 1 a ``--baseline`` check failed (and nothing else), 2 bad input (one line on stderr),
-3 an internal error (one line), 130 interrupted.
+3 an internal error (one line), 130 interrupted, 141 standard output closed early;
+nothing but a failed ``--baseline`` check exits 1.
 """
 
 from __future__ import annotations
 
 import argparse
+import io
+import os
+import signal
 import sys
+import threading
 import warnings
 from collections.abc import Sequence
+from typing import Any
 
 from gwcore.errors import InputError
 
@@ -22,6 +28,7 @@ __all__ = [
     "EXIT_BAD_INPUT",
     "EXIT_INTERNAL",
     "EXIT_INTERRUPTED",
+    "EXIT_BROKEN_PIPE",
 ]
 
 EXIT_OK = 0
@@ -29,6 +36,7 @@ EXIT_REGRESSION = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 3
 EXIT_INTERRUPTED = 130
+EXIT_BROKEN_PIPE = 141
 
 _GROUPS = (
     "gwogm.scenario_cmds",
@@ -44,14 +52,30 @@ class _Parser(argparse.ArgumentParser):
     """argparse that reports usage errors as one line and exit 2."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        sys.stderr.write(f"gwogm: error: {message}\n")
+        sys.stderr.write(f"gwogm: error: {' '.join(message.split())}\n")
         raise SystemExit(EXIT_BAD_INPUT)
+
+
+EPILOG = """exit codes:
+  0    success
+  1    a --baseline check found a regression (and nothing else)
+  2    bad input: a wrong argument, file or value, an output that cannot be written
+       or would overwrite an input, a run over the memory bound (one line on stderr)
+  3    internal error: a bug in gwogm (one line on stderr; please report it)
+  130  interrupted (Ctrl-C); only resumable state is left (simulate --resume)
+  141  standard output closed early (e.g. gwogm scenarios | head -1); quiet
+"""
 
 
 def build_parser() -> argparse.ArgumentParser:
     import importlib
 
-    parser = _Parser(prog="gwogm", description=__doc__.splitlines()[0])
+    parser = _Parser(
+        prog="gwogm",
+        description=__doc__.splitlines()[0],
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for name in _GROUPS:
@@ -75,25 +99,105 @@ def _format_warning(
     return f"gwogm: warning: {message}\n"
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``gwogm``; returns the exit code."""
-    warnings.formatwarning = _format_warning
-    parser = build_parser()
-    args = parser.parse_args(argv)
+class _Interrupts:
+    """SIGINT while a command runs: one KeyboardInterrupt in the main process, remembered.
+
+    Worker processes forked by a command inherit the handler and ignore the signal (a
+    Ctrl-C reaches the whole process group; the main process stops them), so they print
+    no traceback. The flag makes an interrupt count even when a library swallowed the
+    KeyboardInterrupt or turned it into another error (numba's SystemError).
+    """
+
+    def __init__(self) -> None:
+        self.pid = os.getpid()
+        self.seen = False
+        self._previous: Any = None
+
+    def _handler(self, signum: int, frame: Any) -> None:
+        if os.getpid() != self.pid:
+            return  # a forked worker: the main process handles the interrupt
+        self.seen = True
+        raise KeyboardInterrupt
+
+    def __enter__(self) -> _Interrupts:
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+
+
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null after a broken pipe, so that the flush at exit cannot
+    raise again (Python docs, "Note on SIGPIPE")."""
     try:
-        return int(args.func(args) or 0)
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError, io.UnsupportedOperation):
+        pass
+
+
+def _exit_code_of(e: SystemExit) -> int:
+    """argparse exits 0 (--help) or 2 (usage); any other SystemExit (a library calling
+    sys.exit) must not pass for a regression."""
+    code = e.code
+    if code is None or code == 0:
+        return EXIT_OK
+    if code in (EXIT_BAD_INPUT, EXIT_INTERRUPTED):
+        return int(code)
+    sys.stderr.write(f"gwogm: internal error: exit({code!r}) called\n")
+    return EXIT_INTERNAL
+
+
+def _one_line(e: BaseException) -> str:
+    return " ".join(str(e).split())
+
+
+def _run(argv: Sequence[str] | None, interrupts: _Interrupts) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        code = int(args.func(args) or 0)
+        sys.stdout.flush()
+        return code
+    except SystemExit as e:
+        return _exit_code_of(e)
+    except KeyboardInterrupt:
+        interrupts.seen = True
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        _quiet_stdout()
+        return EXIT_BROKEN_PIPE
     except InputError as e:
-        sys.stderr.write(f"gwogm: error: {e}\n")
+        if interrupts.seen:
+            return EXIT_INTERRUPTED
+        sys.stderr.write(f"gwogm: error: {_one_line(e)}\n")
         return EXIT_BAD_INPUT
     except FileNotFoundError as e:
+        if interrupts.seen:
+            return EXIT_INTERRUPTED
         sys.stderr.write(f"gwogm: error: {e.filename}: no such file\n")
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        sys.stderr.write("gwogm: interrupted\n")
-        return EXIT_INTERRUPTED
     except Exception as e:  # a bug, not bad input: never exit 1, the regression code
-        sys.stderr.write(f"gwogm: internal error: {type(e).__name__}: {e}\n")
+        if interrupts.seen:  # e.g. numba's SystemError around a KeyboardInterrupt
+            return EXIT_INTERRUPTED
+        sys.stderr.write(f"gwogm: internal error: {type(e).__name__}: {_one_line(e)}\n")
         return EXIT_INTERNAL
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``gwogm``; returns the exit code (see :data:`EPILOG`)."""
+    warnings.formatwarning = _format_warning
+    with _Interrupts() as interrupts:
+        try:
+            code = _run(argv, interrupts)
+        except KeyboardInterrupt:  # a second Ctrl-C while the first was handled
+            interrupts.seen = True
+        if interrupts.seen:
+            sys.stderr.write("gwogm: interrupted\n")
+            return EXIT_INTERRUPTED
+    return code
 
 
 if __name__ == "__main__":

@@ -4,40 +4,47 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
+
+from gwcore.outputs import OutputSet
+
+from . import options
+from .simulate_cmds import add_max_memory_option
 
 __all__ = ["register"]
 
 
 def _map(args: argparse.Namespace) -> int:
     import ogm
+    from gwsim.budget import check_memory
+    from ogm.budget import map_memory
 
-    ds = ogm.read_dataset(args.dataset)
-    params = ogm.MappingParams.from_dataset(
-        ds,
-        resolution=args.resolution,
-        threshold_db=args.threshold_db,
-        echoes_per_direction=args.echoes_per_direction,
-        z_max=args.z_max,
-        beta=None if args.beta_deg is None else math.radians(args.beta_deg),
-        shadowing=False if args.no_shadowing else None,
-        resolve_overlaps=False if args.no_resolve else None,
-    )
-    m = ogm.build_map(ds, params)
-    outputs = [args.output]
-    try:
-        ogm.write_map(m, args.output)
-        if args.png is not None:
-            outputs.append(args.png)
-            ogm.write_png(m, args.png, truth=ds.truth)
+    dataset = options.input_file(args.dataset, what="dataset")
+    with OutputSet(inputs=[dataset]) as out:
+        staged_map = out.file(args.output, "-o")
+        staged_png = None if args.png is None else out.file(args.png, "--png")
+        staged_ros = None
         if args.ros_map is not None:
-            outputs += [args.ros_map + ".pgm", args.ros_map + ".yaml"]
-            ogm.write_ros_map(m, args.ros_map)
-    except BaseException:
-        for path in outputs:
-            if os.path.exists(path):
-                os.unlink(path)
-        raise
+            pgm = out.file(args.ros_map + ".pgm", "--ros-map")
+            out.file(args.ros_map + ".yaml", "--ros-map")
+            staged_ros = str(pgm)[: -len(".pgm")]
+        ds = ogm.read_dataset(dataset)
+        params = ogm.MappingParams.from_dataset(
+            ds,
+            resolution=args.resolution,
+            threshold_db=args.threshold_db,
+            echoes_per_direction=args.echoes_per_direction,
+            z_max=args.z_max,
+            beta=None if args.beta_deg is None else math.radians(args.beta_deg),
+            shadowing=False if args.no_shadowing else None,
+            resolve_overlaps=False if args.no_resolve else None,
+        )
+        check_memory(map_memory(ds, params), args.max_memory, f"mapping {dataset}")
+        m = ogm.build_map(ds, params)
+        ogm.write_map(m, staged_map)
+        if staged_png is not None:
+            ogm.write_png(m, staged_png, truth=ds.truth)
+        if staged_ros is not None:
+            ogm.write_ros_map(m, staged_ros)
     n = len(m.echoes)
     ny, nx = m.grid.shape
     print(f"{args.output}: {nx} x {ny} cells at {m.grid.resolution * 1000:g} mm, {n} echoes")
@@ -48,18 +55,41 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("map", help="build an occupancy grid map from a dataset")
     p.add_argument("dataset", metavar="DATA.h5", help="gwogm.dataset file (measured or simulated)")
     p.add_argument("-o", "--output", required=True, metavar="MAP.h5", help="map file to write")
-    p.add_argument("--png", metavar="MAP.png", help="also write a picture of the map")
+    p.add_argument(
+        "--png", metavar="MAP.png", type=options.image_output, help="also write a picture"
+    )
     p.add_argument(
         "--ros-map", metavar="PREFIX", help="also write PREFIX.pgm + PREFIX.yaml (map_server)"
     )
-    p.add_argument("--resolution", type=float, metavar="M", help="cell size, m (default 0.001)")
     p.add_argument(
-        "--threshold-db", type=float, metavar="DB", help="detection threshold, dB re reference"
+        "--resolution",
+        type=options.positive_float,
+        metavar="M",
+        help="cell size, m (default 0.001)",
     )
-    p.add_argument("--echoes-per-direction", type=int, metavar="N", help="echoes kept (default 2)")
-    p.add_argument("--z-max", type=float, metavar="M", help="largest trusted range, m (default 3)")
     p.add_argument(
-        "--beta-deg", type=float, metavar="DEG", help="cone half-angle, deg (default: dataset)"
+        "--threshold-db",
+        type=options.finite_float,
+        metavar="DB",
+        help="detection threshold, dB re reference",
+    )
+    p.add_argument(
+        "--echoes-per-direction",
+        type=options.bounded_int(1, options.MAX_ECHOES_PER_DIRECTION),
+        metavar="N",
+        help=f"echoes kept, 1..{options.MAX_ECHOES_PER_DIRECTION} (default 2)",
+    )
+    p.add_argument(
+        "--z-max",
+        type=options.positive_float,
+        metavar="M",
+        help="largest trusted range, m (default 3)",
+    )
+    p.add_argument(
+        "--beta-deg",
+        type=options.float_in(0.0, 90.0),
+        metavar="DEG",
+        help="cone half-angle, deg, in (0, 90] (default: dataset)",
     )
     p.add_argument(
         "--no-shadowing",
@@ -71,4 +101,5 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="do not split merged echo pairs (ogm.matched); time each envelope peak as it is",
     )
+    add_max_memory_option(p)
     p.set_defaults(func=_map)

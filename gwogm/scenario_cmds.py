@@ -7,8 +7,11 @@ Every error is a :class:`~scenarios.errors.ScenarioError`, which the dispatcher 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
-__all__ = ["register", "add_set_option", "overrides_from"]
+from gwcore.outputs import OutputSet
+
+__all__ = ["register", "add_set_option", "overrides_from", "scenario_inputs"]
 
 
 def add_set_option(p: argparse.ArgumentParser) -> None:
@@ -27,6 +30,13 @@ def overrides_from(args: argparse.Namespace) -> dict[str, object]:
     from scenarios import parse_override
 
     return dict(parse_override(t) for t in args.overrides)
+
+
+def scenario_inputs(scenario: str) -> list[Path]:
+    """The files a scenario argument reads: the TOML file when it names one (a built-in
+    id reads none the user owns). Outputs must not resolve to these."""
+    p = Path(scenario)
+    return [p] if p.is_file() else []
 
 
 def _list(args: argparse.Namespace) -> int:
@@ -48,34 +58,27 @@ def _show(args: argparse.Namespace) -> int:
 
 
 def _export(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
     import scenarios
     from scenarios import outline_io
     from scenarios.errors import ScenarioError
 
-    targets = [(opt, Path(f)) for opt, f in (("--dxf", args.dxf), ("--stl", args.stl)) if f]
+    targets = [(opt, f) for opt, f in (("--dxf", args.dxf), ("--stl", args.stl)) if f]
     if not targets:
         raise ScenarioError(
             args.scenario, "", "nothing to export; give --dxf FILE and/or --stl FILE"
         )
-    for opt, path in targets:
-        if not path.parent.is_dir():
-            raise ScenarioError(str(path), opt, f"output folder {path.parent} does not exist")
-        if path.is_dir():
-            raise ScenarioError(str(path), opt, "is a folder; give a file name")
-    s = scenarios.load(args.scenario, overrides_from(args))
-    # Render everything before writing anything, so a failure leaves no file behind.
-    data = {
-        "--dxf": lambda: outline_io.dxf_text(s).encode("utf-8"),
-        "--stl": lambda: outline_io.stl_bytes(s),
-    }
-    rendered = [(opt, path, data[opt]()) for opt, path in targets]
-    for opt, path, blob in rendered:
-        try:
-            outline_io.atomic_write(path, blob)
-        except OSError as e:
-            raise ScenarioError(str(path), opt, f"cannot write: {e.strerror}") from None
+    # Every output checked and staged before the scenario is even loaded; the files
+    # appear together, only when both were written.
+    with OutputSet(inputs=scenario_inputs(args.scenario)) as out:
+        staged = [(opt, path, out.file(path, opt)) for opt, path in targets]
+        s = scenarios.load(args.scenario, overrides_from(args))
+        data = {
+            "--dxf": lambda: outline_io.dxf_text(s).encode("utf-8"),
+            "--stl": lambda: outline_io.stl_bytes(s),
+        }
+        for opt, _, tmp in staged:
+            outline_io.atomic_write(tmp, data[opt]())
+    for _, path, _ in staged:
         print(f"wrote {path}")
     return 0
 

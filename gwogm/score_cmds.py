@@ -4,22 +4,53 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
+
+from gwcore.outputs import OutputSet
+
+from . import options
 
 __all__ = ["register"]
+
+
+def _recorded_dataset(map_path: Path) -> list[Path]:
+    """The dataset a map records (an input of ``score`` that no output may overwrite);
+    nothing when the map cannot tell (:func:`eval.scores.score_file` then says why)."""
+    try:
+        import h5py
+
+        with h5py.File(map_path, "r") as f:
+            src = f.attrs.get("source_dataset")
+    except (OSError, ValueError):
+        return []
+    if isinstance(src, bytes):
+        src = src.decode("utf-8", "replace")
+    return [Path(src)] if isinstance(src, str) and src else []
 
 
 def _score(args: argparse.Namespace) -> int:
     from eval.baseline import check, format_regressions, read_baseline
     from eval.scores import headline, score_file, write_json
 
-    baseline = read_baseline(args.baseline) if args.baseline else None
-    scored = score_file(args.map, dataset=args.dataset)
-    if args.json:
-        write_json(scored.scores, args.json)
-    if args.plots:
-        from eval.plots import write_plots
+    map_path = options.input_file(args.map, what="map")
+    inputs = [map_path]
+    if args.dataset is not None:
+        inputs.append(options.input_file(args.dataset, "--dataset", "dataset"))
+    else:
+        inputs += _recorded_dataset(map_path)
+    if args.baseline:
+        inputs.append(options.input_file(args.baseline, "--baseline", "baseline"))
+    with OutputSet(inputs=inputs) as out:
+        staged_json = None if args.json is None else out.file(args.json, "--json")
+        staged_plots = None if args.plots is None else out.folder(args.plots, "--plots")
+        baseline = read_baseline(args.baseline) if args.baseline else None
+        scored = score_file(map_path, dataset=args.dataset)
+        if staged_json is not None:
+            write_json(scored.scores, staged_json)
+        if staged_plots is not None:
+            from eval.plots import write_plots
 
-        write_plots(scored, args.plots)
+            write_plots(scored, staged_plots)
     print(headline(scored.scores))
     if baseline is not None:
         regressions = check(scored.scores, baseline)
@@ -35,19 +66,27 @@ def _score(args: argparse.Namespace) -> int:
 
 def _baseline_write(args: argparse.Namespace) -> int:
     from eval.baseline import parse_tolerance, write_baseline
+    from eval.errors import BaselineFormatError, EvalInputError
     from eval.scores import read_json
 
     tolerances = {}
     for t in args.tolerance:
-        name, value, rel = parse_tolerance(t)
+        try:
+            name, value, rel = parse_tolerance(t)
+        except EvalInputError as e:
+            raise type(e)(f"--tolerance {e}") from None  # the library names no flag
         tolerances[name] = (value, rel)
-    scores = read_json(args.scores, what="scores")
-    if not isinstance(scores, dict) or "range" not in scores or "map" not in scores:
-        from eval.errors import EvalInputError
-
-        raise EvalInputError(f"{args.scores}: not a gwogm scores file (no 'range'/'map')")
-    p = write_baseline(scores, args.output, tolerances=tolerances)
-    print(f"wrote {p}")
+    scores_path = options.input_file(args.scores, what="scores")
+    with OutputSet(inputs=[scores_path]) as out:
+        staged = out.file(args.output, "-o")
+        scores = read_json(scores_path, what="scores")
+        if not isinstance(scores, dict) or "range" not in scores or "map" not in scores:
+            raise EvalInputError(f"{args.scores}: not a gwogm scores file (no 'range'/'map')")
+        try:
+            write_baseline(scores, staged, tolerances=tolerances)
+        except BaselineFormatError as e:
+            raise BaselineFormatError(f"{args.scores}: {e}") from None
+    print(f"wrote {args.output}")
     return 0
 
 

@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import argparse
 
+from gwcore.outputs import OutputSet
+
+from . import options
+
 __all__ = ["register"]
 
 
@@ -18,6 +22,8 @@ def _validate(args: argparse.Namespace) -> int:
             f"unknown validation case {args.case!r}; known: {', '.join(case_names())}"
         )
     names = case_names() if args.all else [args.case]
+    # the harness writes its folder case by case: checked, not staged
+    OutputSet().reserve(args.output, "-o", folder=True)
     doc = run_validation(
         names,
         args.output,
@@ -41,7 +47,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--all", action="store_true", help="every case")
     p.add_argument("-o", "--output", required=True, metavar="DIR")
     p.add_argument(
-        "--spacing", type=float, default=1.0, metavar="MM", help="full-wave grid spacing, mm"
+        "--spacing",
+        type=options.positive_float,
+        default=1.0,
+        metavar="MM",
+        help="full-wave grid spacing, mm",
     )
     p.add_argument("--no-plots", action="store_true", help="JSON only")
     p.add_argument("--quiet", action="store_true")

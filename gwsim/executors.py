@@ -230,7 +230,7 @@ def dask_client(*, workers: int = 1, scheduler: str | None = None) -> Iterator[A
             client = distributed.Client(scheduler, timeout="30s")
         except OSError as e:
             raise SimulationInputError(
-                f"--scheduler {scheduler!r}: cannot reach a dask scheduler there ({e})"
+                f"scheduler {scheduler!r}: cannot reach a dask scheduler there ({e})"
             ) from None
     try:
         yield client

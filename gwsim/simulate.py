@@ -266,11 +266,11 @@ def simulate_dataset(
     Path of the finished file.
     """
     if seed < 0:
-        raise SimulationInputError(f"--seed must be a non-negative integer, got {seed}")
+        raise SimulationInputError(f"seed must be a non-negative integer, got {seed}")
     if workers is not None and workers < 1:
-        raise SimulationInputError(f"--workers must be at least 1, got {workers}")
+        raise SimulationInputError(f"workers must be at least 1, got {workers}")
     if executor not in ("process", "dask"):
-        raise SimulationInputError(f"--executor must be 'process' or 'dask', got {executor!r}")
+        raise SimulationInputError(f"executor must be 'process' or 'dask', got {executor!r}")
     nworkers = workers or os.cpu_count() or 1
     out = Path(path)
     sim = PoseSimulator(scenario)

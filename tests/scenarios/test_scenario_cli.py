@@ -119,7 +119,7 @@ def test_export(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     [
         (["--set", "plate.thickness=0"], ["'plate.thickness'", "positive"]),
         (["--set", "plate.thicknes=0.02"], ["did you mean 'thickness'"]),
-        (["--stl", "{tmp}/missing/plate.stl"], ["'--stl'", "does not exist"]),
+        (["--stl", "{tmp}/missing/plate.stl"], ["--stl", "does not exist"]),
     ],
 )
 def test_export_bad_input_writes_nothing(
