@@ -9,6 +9,7 @@ nothing but a failed ``--baseline`` check exits 1.
 
 from __future__ import annotations
 
+import _thread
 import argparse
 import io
 import os
@@ -119,14 +120,33 @@ class _Interrupts:
         self.seen = True
         raise KeyboardInterrupt
 
+    def _unraisable(self, u: Any) -> None:
+        """The KeyboardInterrupt landed where Python cannot raise it (a weakref or
+        ``__del__`` callback) and was dropped: say nothing, and interrupt again."""
+        if isinstance(u.exc_value, KeyboardInterrupt):
+            _thread.interrupt_main(signal.SIGINT)
+            return
+        self._previous_unraisable(u)
+
+    def _thread_exception(self, a: Any) -> None:
+        """After an interrupt, a worker thread's error is its consequence: no traceback."""
+        if not self.seen:
+            self._previous_thread_hook(a)
+
     def __enter__(self) -> _Interrupts:
         if threading.current_thread() is threading.main_thread():
             self._previous = signal.signal(signal.SIGINT, self._handler)
+        self._previous_unraisable = sys.unraisablehook
+        self._previous_thread_hook = threading.excepthook
+        sys.unraisablehook = self._unraisable
+        threading.excepthook = self._thread_exception
         return self
 
     def __exit__(self, *exc: object) -> None:
         if self._previous is not None:
             signal.signal(signal.SIGINT, self._previous)
+        sys.unraisablehook = self._previous_unraisable
+        threading.excepthook = self._previous_thread_hook
 
 
 def _quiet_stdout() -> None:

@@ -80,9 +80,7 @@ def test_show_bad_input(
 
 
 def test_unknown_action_is_a_usage_error(capsys: pytest.CaptureFixture[str]) -> None:
-    with pytest.raises(SystemExit) as info:
-        main(["scenario", "frobnicate"])
-    assert info.value.code == 2
+    assert main(["scenario", "frobnicate"]) == 2  # returned, not raised: main owns exits
     _one_error_line(capsys.readouterr().err, "invalid choice")
 
 

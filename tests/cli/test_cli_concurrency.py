@@ -1,0 +1,140 @@
+"""Classes 6 and 7: two writers of one file, and Ctrl-C.
+
+Child processes (``python -m gwogm``): the second ``simulate -o same.h5`` is refused at
+once with one line and touches nothing, the first finishes; SIGINT to the process group
+(what Ctrl-C sends) during ``simulate --workers 2`` or ``map`` gives one line, exit 130,
+and leaves only resumable state.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from pathlib import Path
+
+import h5py
+import pytest
+from cli_helpers import SMALL, gwogm, snapshot
+
+pytestmark = pytest.mark.slow
+
+#: 16 poses on one arrangement: long enough to be caught in the middle.
+MEDIUM = ["--set", "robot.path=[[0.25, 0.3], [1.0, 0.3]]", "--set", "robot.arrangements_deg=[0.0]"]
+
+
+def _wait_for(pred, timeout: float = 120.0) -> None:
+    t0 = time.monotonic()
+    while not pred():
+        assert time.monotonic() - t0 < timeout, "timed out"
+        time.sleep(0.05)
+
+
+def _poses_done(part: Path) -> int:
+    try:
+        with h5py.File(part, "r", locking=False) as f:
+            return int(f.attrs.get("_poses_done", 0))
+    except (OSError, KeyError):
+        return 0
+
+
+def test_second_writer_is_refused_at_once_and_the_first_finishes(tmp_path):
+    out = tmp_path / "same.h5"
+    part = tmp_path / "same.h5.part"
+    first = gwogm("simulate", "paper-lab-plate-v1", "-o", str(out), "--workers", "1",
+                  "--quiet", *MEDIUM)  # fmt: skip
+    try:
+        _wait_for(lambda: _poses_done(part) >= 1)
+        before = part.stat().st_size
+        t0 = time.monotonic()
+        second = gwogm("simulate", "paper-lab-plate-v1", "-o", str(out), "--workers", "1",
+                       "--quiet", *MEDIUM)  # fmt: skip
+        _, err = second.communicate(timeout=120)
+        assert second.returncode == 2, err
+        assert err.count("\n") == 1 and "another run is writing" in err, err
+        assert time.monotonic() - t0 < 60
+        assert part.stat().st_size >= before  # not emptied
+        _, err1 = first.communicate(timeout=300)
+        assert first.returncode == 0, err1
+    finally:
+        first.kill()
+    import ogm
+
+    assert len(ogm.read_dataset(out).pose) == 16
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["same.h5"]
+
+
+def test_writer_lock_is_exclusive_and_released(tmp_path):
+    """In one process: a second open is refused, the first close frees the file, and a
+    resume after it (the state a killed run leaves) works."""
+    import scenarios
+    from gwsim.dataset import DatasetWriter
+    from gwsim.errors import SimulationInputError
+    from gwsim.simulate import PoseSimulator
+
+    s = scenarios.load("paper-lab-plate-v1", {"robot.path": [[0.25, 0.3], [0.4, 0.3]]})
+    sim = PoseSimulator(s)
+    from gwsim.dataset import DatasetContent, reflector_columns
+
+    content = DatasetContent(
+        attrs=sim.file_attrs(0), time=sim.time, poses=sim.poses,
+        arrangements=sim.arrangements, receiver_offset=sim.receivers,
+        generator_offset=sim.generator, excitation=sim.synth.excitation,
+        reference=sim.synth.reference, reflectors=reflector_columns(scenarios.reflectors(s)),
+    )  # fmt: skip
+    out = tmp_path / "d.h5"
+    w = DatasetWriter.open(out, content)
+    w.write_pose(0, sim.run_pose(0, 0).ascan, sim.run_pose(0, 0).arrivals)
+    size = (tmp_path / "d.h5.part").stat().st_size
+    with pytest.raises(SimulationInputError, match="another run is writing"):
+        DatasetWriter.open(out, content)
+    with pytest.raises(SimulationInputError, match="another run is writing"):
+        DatasetWriter.open(out, content, resume=True)
+    assert (tmp_path / "d.h5.part").stat().st_size == size
+    w.close()
+    w2 = DatasetWriter.open(out, content, resume=True)
+    assert w2.poses_done == 1
+    w2.close()
+
+
+def _interrupt(argv: list[str], ready, delay: float) -> tuple[int, str]:
+    p = gwogm(*argv, start_new_session=True)
+    try:
+        _wait_for(ready)
+        time.sleep(delay)
+        os.killpg(p.pid, signal.SIGINT)  # Ctrl-C: the whole process group
+        _, err = p.communicate(timeout=180)
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+    return p.returncode, err
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.3, 0.8])
+def test_ctrl_c_during_simulate_with_workers(tmp_path, delay):
+    out = tmp_path / "d.h5"
+    part = tmp_path / "d.h5.part"
+    argv = ["simulate", "paper-lab-plate-v1", "-o", str(out), "--workers", "2", "--quiet"]
+    rc, err = _interrupt([*argv, *MEDIUM], lambda: _poses_done(part) >= 1, delay)
+    if rc == 0:  # finished before the signal landed: nothing to check
+        pytest.skip("the run finished before the interrupt")
+    assert rc == 130, err
+    assert err == "gwogm: interrupted\n", err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.h5.part"]
+    if delay == 0.0:  # the state left is resumable
+        p = gwogm(*argv, "--resume", *MEDIUM)
+        _, err = p.communicate(timeout=300)
+        assert p.returncode == 0, err
+        assert sorted(x.name for x in tmp_path.iterdir()) == ["d.h5"]
+
+
+@pytest.mark.parametrize("delay", [0.5, 1.5, 3.0])
+def test_ctrl_c_during_map_leaves_nothing(work, delay):
+    before = snapshot(work)
+    argv = ["map", str(work / "d.h5"), "-o", str(work / "new.h5"), "--png", str(work / "n.png")]
+    rc, err = _interrupt(argv, lambda: True, delay)
+    if rc == 0:
+        pytest.skip("the map finished before the interrupt")
+    assert rc == 130, err
+    assert err == "gwogm: interrupted\n", err
+    assert snapshot(work) == before
