@@ -15,7 +15,7 @@ from pathlib import Path
 
 import h5py
 import pytest
-from cli_helpers import SMALL, gwogm, snapshot
+from cli_helpers import gwogm, snapshot
 
 pytestmark = pytest.mark.slow
 
