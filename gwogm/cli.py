@@ -106,13 +106,16 @@ class _Interrupts:
     Worker processes forked by a command inherit the handler and ignore the signal (a
     Ctrl-C reaches the whole process group; the main process stops them), so they print
     no traceback. The flag makes an interrupt count even when a library swallowed the
-    KeyboardInterrupt or turned it into another error (numba's SystemError).
+    KeyboardInterrupt or turned it into another error (numba's SystemError); one that
+    landed in a callback that cannot raise is delivered again; worker threads' errors
+    after an interrupt print nothing.
     """
 
     def __init__(self) -> None:
         self.pid = os.getpid()
         self.seen = False
         self._previous: Any = None
+        self._previous_alarm: Any = None
 
     def _handler(self, signum: int, frame: Any) -> None:
         if os.getpid() != self.pid:
@@ -122,9 +125,16 @@ class _Interrupts:
 
     def _unraisable(self, u: Any) -> None:
         """The KeyboardInterrupt landed where Python cannot raise it (a weakref or
-        ``__del__`` callback) and was dropped: say nothing, and interrupt again."""
+        ``__del__`` callback) and was dropped: say nothing, and interrupt again a moment
+        later (SIGALRM in 10 ms), once this callback has returned."""
         if isinstance(u.exc_value, KeyboardInterrupt):
-            _thread.interrupt_main(signal.SIGINT)
+            if threading.current_thread() is threading.main_thread():
+                old = signal.signal(signal.SIGALRM, self._handler)
+                if self._previous_alarm is None:
+                    self._previous_alarm = old
+                signal.setitimer(signal.ITIMER_REAL, 0.01)
+            else:  # from another thread the main one is interrupted when it next can be
+                _thread.interrupt_main(signal.SIGINT)
             return
         self._previous_unraisable(u)
 
@@ -145,6 +155,9 @@ class _Interrupts:
     def __exit__(self, *exc: object) -> None:
         if self._previous is not None:
             signal.signal(signal.SIGINT, self._previous)
+        if self._previous_alarm is not None:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, self._previous_alarm)
         sys.unraisablehook = self._previous_unraisable
         threading.excepthook = self._previous_thread_hook
 

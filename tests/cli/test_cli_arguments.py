@@ -16,15 +16,19 @@ from cli_helpers import SMALL, one_error_line, snapshot
 from gwogm.cli import main
 
 
+#: a simulate whose output folder is missing: harmless even where the flag is not checked
+_SIM = ["simulate", "paper-lab-plate-v1", "-o", "/nonexistent/x.h5"]
+
+
 @pytest.mark.parametrize(
     ("argv", "needles"),
     [
-        (["simulate", "paper-lab-plate-v1", "-o", "{w}/x.h5", "--seed", str(2**64)], ["--seed"]),
-        (["simulate", "paper-lab-plate-v1", "-o", "{w}/x.h5", "--seed", "-1"], ["--seed"]),
-        (["simulate", "paper-lab-plate-v1", "-o", "{w}/x.h5", "--workers", "0"], ["--workers"]),
-        (["simulate", "paper-lab-plate-v1", "-o", "{w}/x.h5", "--workers", "100000"],
+        ([*_SIM, "--seed", str(2**64)], ["--seed"]),
+        ([*_SIM, "--seed", "-1"], ["--seed"]),
+        ([*_SIM, "--workers", "0"], ["--workers"]),
+        ([*_SIM, "--workers", "100000"],
          ["--workers"]),
-        (["simulate", "paper-lab-plate-v1", "-o", "{w}/x.h5", "--max-memory", "lots"],
+        ([*_SIM, "--max-memory", "lots"],
          ["--max-memory"]),
         (["map", "{w}/d.h5", "-o", "{w}/x.h5", "--resolution", "inf"], ["--resolution"]),
         (["map", "{w}/d.h5", "-o", "{w}/x.h5", "--resolution", "0"], ["--resolution"]),
