@@ -15,7 +15,6 @@ from cli_helpers import SMALL, one_error_line, snapshot
 
 from gwogm.cli import main
 
-
 #: a simulate whose output folder is missing: harmless even where the flag is not checked
 _SIM = ["simulate", "paper-lab-plate-v1", "-o", "/nonexistent/x.h5"]
 
