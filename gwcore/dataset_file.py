@@ -148,8 +148,7 @@ def _lock_part(part: Path) -> int:
         except BlockingIOError:
             os.close(fd)
             raise OutputError(
-                f"{part}: another run is writing this dataset; wait for it or choose "
-                "another output"
+                f"{part}: another run is writing this dataset; wait for it or choose another output"
             ) from None
         try:  # the holder may have renamed the file away before we locked it
             if os.path.samestat(os.fstat(fd), os.stat(part)):

@@ -111,11 +111,14 @@ class _Interrupts:
     after an interrupt print nothing.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, *, program: bool = False) -> None:
         self.pid = os.getpid()
         self.seen = False
+        self.program = program  # the whole process: leave SIGINT ignored on the way out
         self._previous: Any = None
         self._previous_alarm: Any = None
+        self._previous_unraisable = sys.unraisablehook
+        self._previous_thread_hook = threading.excepthook
 
     def _handler(self, signum: int, frame: Any) -> None:
         if os.getpid() != self.pid:
@@ -143,21 +146,25 @@ class _Interrupts:
         if not self.seen:
             self._previous_thread_hook(a)
 
-    def __enter__(self) -> _Interrupts:
+    def install(self) -> None:
         if threading.current_thread() is threading.main_thread():
             self._previous = signal.signal(signal.SIGINT, self._handler)
         self._previous_unraisable = sys.unraisablehook
         self._previous_thread_hook = threading.excepthook
         sys.unraisablehook = self._unraisable
         threading.excepthook = self._thread_exception
-        return self
 
-    def __exit__(self, *exc: object) -> None:
-        if self._previous is not None:
-            signal.signal(signal.SIGINT, self._previous)
+    def uninstall(self) -> None:
+        """Put the handlers back (run as the program, SIGINT stays ignored: nothing is
+        left to interrupt, and a late or re-delivered one must not become a traceback).
+        The pending re-delivery is cancelled first."""
         if self._previous_alarm is not None:
             signal.setitimer(signal.ITIMER_REAL, 0)
             signal.signal(signal.SIGALRM, self._previous_alarm)
+            self._previous_alarm = None
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, signal.SIG_IGN if self.program else self._previous)
+            self._previous = None
         sys.unraisablehook = self._previous_unraisable
         threading.excepthook = self._previous_thread_hook
 
@@ -222,14 +229,23 @@ def _run(argv: Sequence[str] | None, interrupts: _Interrupts) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``gwogm``; returns the exit code (see :data:`EPILOG`)."""
     warnings.formatwarning = _format_warning
-    with _Interrupts() as interrupts:
-        try:
-            code = _run(argv, interrupts)
-        except KeyboardInterrupt:  # a second Ctrl-C while the first was handled
-            interrupts.seen = True
-        if interrupts.seen:
-            sys.stderr.write("gwogm: interrupted\n")
-            return EXIT_INTERRUPTED
+    interrupts = _Interrupts(program=argv is None)
+    code = EXIT_INTERRUPTED
+    try:
+        interrupts.install()
+        code = _run(argv, interrupts)
+    except KeyboardInterrupt:  # a second Ctrl-C while the first was handled
+        interrupts.seen = True
+    finally:
+        while True:  # an interrupt landing while the handlers are put back counts too
+            try:
+                interrupts.uninstall()
+                break
+            except KeyboardInterrupt:
+                interrupts.seen = True
+    if interrupts.seen:
+        sys.stderr.write("gwogm: interrupted\n")
+        return EXIT_INTERRUPTED
     return code
 
 

@@ -19,8 +19,9 @@ from cli_helpers import gwogm, snapshot
 
 pytestmark = pytest.mark.slow
 
-#: 16 poses on one arrangement: long enough to be caught in the middle.
-MEDIUM = ["--set", "robot.path=[[0.25, 0.3], [1.0, 0.3]]", "--set", "robot.arrangements_deg=[0.0]"]
+#: the lab plate's whole path on two arrangements (10-20 s): long enough to be caught in
+#: the middle.
+MEDIUM = ["--set", "robot.arrangements_deg=[0.0, 90.0]"]
 
 
 def _wait_for(pred, timeout: float = 120.0) -> None:
@@ -53,6 +54,7 @@ def test_second_writer_is_refused_at_once_and_the_first_finishes(tmp_path):
         assert second.returncode == 2, err
         assert err.count("\n") == 1 and "another run is writing" in err, err
         assert time.monotonic() - t0 < 60
+        assert first.poll() is None, "the first run ended before the second was refused"
         assert part.stat().st_size >= before  # not emptied
         _, err1 = first.communicate(timeout=300)
         assert first.returncode == 0, err1
@@ -60,7 +62,7 @@ def test_second_writer_is_refused_at_once_and_the_first_finishes(tmp_path):
         first.kill()
     import ogm
 
-    assert len(ogm.read_dataset(out).pose) == 16
+    assert len(ogm.read_dataset(out).pose) > 16
     assert sorted(p.name for p in tmp_path.iterdir()) == ["same.h5"]
 
 
@@ -68,17 +70,15 @@ def test_writer_lock_is_exclusive_and_released(tmp_path):
     """In one process: a second open is refused, the first close frees the file, and a
     resume after it (the state a killed run leaves) works."""
     import scenarios
-    from gwsim.dataset import DatasetWriter
-    from gwsim.errors import SimulationInputError
+    from gwcore.errors import OutputError
+    from gwsim.dataset import DatasetContent, DatasetWriter, reflector_columns
     from gwsim.simulate import PoseSimulator
 
     s = scenarios.load("paper-lab-plate-v1", {"robot.path": [[0.25, 0.3], [0.4, 0.3]]})
     sim = PoseSimulator(s)
-    from gwsim.dataset import DatasetContent, reflector_columns
-
     content = DatasetContent(
-        attrs=sim.file_attrs(0), time=sim.time, poses=sim.poses,
-        arrangements=sim.arrangements, receiver_offset=sim.receivers,
+        attrs=sim.file_attrs(0), time=sim.time, pose=sim.poses,
+        arrangement=sim.arrangements, receiver_offset=sim.receivers,
         generator_offset=sim.generator, excitation=sim.synth.excitation,
         reference=sim.synth.reference, reflectors=reflector_columns(scenarios.reflectors(s)),
     )  # fmt: skip
@@ -86,9 +86,9 @@ def test_writer_lock_is_exclusive_and_released(tmp_path):
     w = DatasetWriter.open(out, content)
     w.write_pose(0, sim.run_pose(0, 0).ascan, sim.run_pose(0, 0).arrivals)
     size = (tmp_path / "d.h5.part").stat().st_size
-    with pytest.raises(SimulationInputError, match="another run is writing"):
+    with pytest.raises(OutputError, match="another run is writing"):
         DatasetWriter.open(out, content)
-    with pytest.raises(SimulationInputError, match="another run is writing"):
+    with pytest.raises(OutputError, match="another run is writing"):
         DatasetWriter.open(out, content, resume=True)
     assert (tmp_path / "d.h5.part").stat().st_size == size
     w.close()
@@ -128,11 +128,12 @@ def test_ctrl_c_during_simulate_with_workers(tmp_path, delay):
         assert sorted(x.name for x in tmp_path.iterdir()) == ["d.h5"]
 
 
-@pytest.mark.parametrize("delay", [0.5, 1.5, 3.0])
+@pytest.mark.parametrize("delay", [0.0, 0.5, 1.5])
 def test_ctrl_c_during_map_leaves_nothing(work, delay):
     before = snapshot(work)
     argv = ["map", str(work / "d.h5"), "-o", str(work / "new.h5"), "--png", str(work / "n.png")]
-    rc, err = _interrupt(argv, lambda: True, delay)
+    # the command runs once its outputs are staged (a .gwogm-* folder appears)
+    rc, err = _interrupt(argv, lambda: any(work.glob(".gwogm-*")), delay)
     if rc == 0:
         pytest.skip("the map finished before the interrupt")
     assert rc == 130, err
