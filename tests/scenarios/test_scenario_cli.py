@@ -80,9 +80,7 @@ def test_show_bad_input(
 
 
 def test_unknown_action_is_a_usage_error(capsys: pytest.CaptureFixture[str]) -> None:
-    with pytest.raises(SystemExit) as info:
-        main(["scenario", "frobnicate"])
-    assert info.value.code == 2
+    assert main(["scenario", "frobnicate"]) == 2  # returned, not raised: main owns exits
     _one_error_line(capsys.readouterr().err, "invalid choice")
 
 
@@ -119,7 +117,7 @@ def test_export(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     [
         (["--set", "plate.thickness=0"], ["'plate.thickness'", "positive"]),
         (["--set", "plate.thicknes=0.02"], ["did you mean 'thickness'"]),
-        (["--stl", "{tmp}/missing/plate.stl"], ["'--stl'", "does not exist"]),
+        (["--stl", "{tmp}/missing/plate.stl"], ["--stl", "does not exist"]),
     ],
 )
 def test_export_bad_input_writes_nothing(
