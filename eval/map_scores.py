@@ -1,4 +1,4 @@
-"""Scores of an occupancy map against the true geometry (DESIGN section 8).
+"""Scores of an occupancy map against the true geometry (docs/evaluation.md).
 
 Cells are classified from the log-odds by :func:`ogm.grid.occupancy_masks`, the rule of
 the map's PNG and ROS map (nav2 ``map_saver``'s thresholds, :data:`ogm.grid.OCCUPIED_P`

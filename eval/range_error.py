@@ -1,4 +1,4 @@
-"""Range errors of detected echoes against the true specular reflectors (DESIGN section 8).
+"""Range errors of detected echoes against the true specular reflectors (docs/evaluation.md).
 
 Each echo was ranged along a beam: generator position ``(x, y)`` (m, world), beam
 direction ``theta`` (rad, world) and half-angle ``beta`` (rad). A true reflector segment

@@ -1,6 +1,6 @@
 """Score a map file against its dataset's truth and write the scores JSON.
 
-The JSON (DESIGN section 8; the keys are a contract)::
+The JSON (docs/evaluation.md; the keys are a contract)::
 
     {"range": {"n", "bias_mm", "sigma_mm", "rmse_mm", "p95_mm", "outlier_rate",
                "miss_rate", "histogram": {"edges_mm", "counts"}},

@@ -4,7 +4,7 @@
 and the plate polygon. It comes from a dataset's ``truth/reflectors`` table and its
 ``scenario_toml`` attribute (:func:`truth_from_dataset`), from a scenario
 (:func:`truth_from_scenario`), or from arrays built by hand (tests, measured data with a
-surveyed geometry). All coordinates are world metres (DESIGN section 3).
+surveyed geometry). All coordinates are world metres (docs/design.md, "Frames and the grid").
 """
 
 from __future__ import annotations

@@ -2,10 +2,11 @@
 
 Each case is a small scenario (:mod:`fullwave.cases`), simulated by the ray simulator
 (:class:`gwsim.simulate.PoseSimulator`, as shipped) and by :mod:`fullwave.solver`
-(devito, plane-stress elastodynamics), both in reference units (DESIGN 5.6: the ray model
-by its own normalisation, the full-wave model by a full-wave run of the reference
-geometry itself, :meth:`fullwave.solver.FullWaveSimulator.calibrate`). Attenuation is set
-to 0 in every case (the full-wave model is lossless).
+(devito, plane-stress elastodynamics), both in reference units (docs/design.md,
+"Amplitude unit"; the ray model by its own normalisation, the full-wave model by a full-
+wave run of the reference geometry itself,
+:meth:`fullwave.solver.FullWaveSimulator.calibrate`). Attenuation is set to 0 in every
+case (the full-wave model is lossless).
 
 Per echo of interest (a ray path, or the sum of paths of the same reflectors), on every
 receiver: the window is the part of the isolated ray echo's Hilbert envelope above half

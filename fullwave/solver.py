@@ -32,7 +32,7 @@ same pattern (same signs and lengths). Output is in the units of the dataset for
 after calibration (:meth:`FullWaveSimulator.calibrate`): a straight free edge at normal
 incidence ``CALIBRATION_DISTANCE`` ahead of a monostatic transducer, extrapolated to the
 reference distance by 2D spreading ``1/sqrt(L)`` and delayed, is the reference echo of
-DESIGN 5.6 (peak 1).
+docs/design.md, "Amplitude unit" (peak 1).
 
 devito is the optional extra ``[fullwave]``; it is imported only when a simulation runs.
 """
@@ -62,7 +62,7 @@ from .grid import FullWaveGrid, build_grid, material_arrays
 __all__ = ["CALIBRATION_DISTANCE", "FullWaveResult", "FullWaveSimulator"]
 
 #: Distance of the calibration edge ahead of the monostatic transducer, m: the reference
-#: distance of DESIGN 5.6 itself, so no far-field extrapolation is involved.
+#: distance of docs/design.md, "Amplitude unit" itself, so no far-field extrapolation is involved.
 CALIBRATION_DISTANCE = REFERENCE_DISTANCE
 
 
@@ -347,7 +347,8 @@ class FullWaveSimulator:
 
     # ---- calibration -------------------------------------------------------------------
     def calibrate(self, distance: float = CALIBRATION_DISTANCE) -> float:
-        """Scale raw output to reference units (DESIGN 5.6) with a straight-edge run.
+        """Scale raw output to reference units (docs/design.md, "Amplitude unit") with a
+        straight-edge run.
 
         Runs a monostatic transducer ``CALIBRATION_DISTANCE`` from a straight free edge at
         normal incidence (same material, transducer, burst and grid), takes the echo,

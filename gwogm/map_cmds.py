@@ -42,7 +42,7 @@ def _map(args: argparse.Namespace) -> int:
         m = ogm.build_map(ds, params)
         ogm.write_map(m, staged_map)
         if staged_png is not None:
-            ogm.write_png(m, staged_png, truth=ds.truth)
+            ogm.write_png(m, staged_png)
         if staged_ros is not None:
             ogm.write_ros_map(m, staged_ros)
     n = len(m.echoes)
@@ -94,7 +94,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--no-shadowing",
         action="store_true",
-        help="DESIGN 7's literal free rule: free sweeps pass through mapped reflectors",
+        help="the free rule without shadowing (docs/mapping.md, section 2): free sweeps pass "
+        "through mapped reflectors",
     )
     p.add_argument(
         "--no-resolve",

@@ -1,4 +1,4 @@
-"""gwsim: a 2D ray / image-source simulator of SH guided waves in plates (DESIGN 5).
+"""gwsim: a 2D ray / image-source simulator of SH guided waves in plates (docs/physics.md).
 
 It replaces the paper's FEA: tone-burst A-scans of PPM EMATs on plates with holes,
 angled cuts and welds, along robot paths, written as dataset files (docs/dataset.md).

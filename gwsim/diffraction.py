@@ -1,4 +1,4 @@
-"""UTD wedge diffraction for a scalar field with Neumann faces (DESIGN 5.3).
+"""UTD wedge diffraction for a scalar field with Neumann faces (docs/physics.md, section 6).
 
 Uniform geometrical theory of diffraction of R. G. Kouyoumjian and P. H. Pathak,
 "A uniform geometrical theory of diffraction for an edge in a perfectly conducting

@@ -1,8 +1,8 @@
 """Receiver electronics: white noise, dead zone (saturation and ring-down), digitiser.
 
-DESIGN 5.6. Signals are in reference units: the noise-free reference echo (straight free
-edge at normal incidence, 1 m from the generator, on axis) peaks at 1.0, so the SNR in dB
-fixes the noise standard deviation directly:
+docs/physics.md, section 9. Signals are in reference units: the noise-free reference
+echo (straight free edge at normal incidence, 1 m from the generator, on axis) peaks at
+1.0, so the SNR in dB fixes the noise standard deviation directly:
 
     sigma = 10^(-snr_db / 20)        (SNR = peak of the reference echo / noise RMS)
 

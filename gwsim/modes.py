@@ -1,4 +1,4 @@
-"""Shear-horizontal (SH) plate modes in closed form (DESIGN 5.1).
+"""Shear-horizontal (SH) plate modes in closed form (docs/physics.md, section 1).
 
 A traction-free isotropic plate of thickness ``d`` (m) and bulk shear velocity ``c_T`` (m/s)
 carries the SH modes SHn, n = 0, 1, 2, ..., with through-thickness displacement

@@ -1,4 +1,4 @@
-"""Ray paths of SH guided waves in a plate with holes, cuts and welds (DESIGN 5.3).
+"""Ray paths of SH guided waves in a plate with holes, cuts and welds (docs/physics.md, section 7).
 
 Image-source method with beam tracing (Heckbert & Hanrahan 1984, "Beam tracing polygonal
 objects"; in 2D as Funkhouser et al. 1998 for acoustics). Every image source carries its
@@ -9,7 +9,7 @@ the geometry allows and does not grow as n_segments ** order; images farther tha
 ``max_length`` from every receiver are cut. Each candidate path is then checked leg by
 leg (kernel in :mod:`gwsim._paths_kernel`, numba), so pruning never decides validity.
 
-Validity (DESIGN 5.3):
+Validity (docs/physics.md, section 7):
 
 - every leg stays inside the plate: it neither crosses nor touches a boundary segment
   (outer, cut, hole), other than the reflectors at its two ends;
@@ -24,7 +24,8 @@ Validity (DESIGN 5.3):
 - optionally (``s0_ratio``) the SH0 -> S0 -> SH0 mode-converted paths between two free
   edges, found by Fermat's principle (:mod:`gwsim.conversion`), kind "conversion".
 
-Units: metres and radians, world frame of DESIGN 3 (angles counter-clockwise from +x).
+Units: metres and radians, in the world frame of docs/design.md, "Frames and the grid"
+(angles counter-clockwise from +x).
 
 Example
 -------

@@ -1,4 +1,4 @@
-"""Reflection of SH modes at a traction-free plate edge (DESIGN 5.4).
+"""Reflection of SH modes at a traction-free plate edge (docs/physics.md, section 4).
 
 In-plane SH0 and S0 of a thin plate obey 2D plane-stress elasticity, which is formally
 plane-strain elasticity with the P velocity replaced by the plate (S0) velocity

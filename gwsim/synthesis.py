@@ -1,4 +1,4 @@
-"""Frequency-domain synthesis of A-scans from ray paths (DESIGN 5.5).
+"""Frequency-domain synthesis of A-scans from ray paths (docs/physics.md, section 8).
 
 For each mode n and each frequency bin f inside the burst's band the received spectrum is
 
@@ -23,7 +23,7 @@ gives exact fractional delays and, for SH1 and above, the dispersion of k_n(f).
 
 Amplitudes are scaled so that the noise-free *reference echo* peaks at 1.0: the
 pulse-echo A-scan of a straight free edge at normal incidence, 1 m from the generator, on
-axis, monostatic, in the first listed mode (DESIGN 5.6).
+axis, monostatic, in the first listed mode (docs/design.md, "Amplitude unit").
 """
 
 from __future__ import annotations
@@ -57,7 +57,8 @@ from .weld import weld_coefficients
 
 __all__ = ["REFERENCE_DISTANCE", "ModeBand", "Synthesizer"]
 
-#: Distance of the reference reflector from the generator, m (DESIGN 5.6: 1 m).
+#: Distance of the reference reflector from the generator, m: 1 m (docs/design.md,
+#: "Amplitude unit").
 REFERENCE_DISTANCE = 1.0
 #: Spectral level below which burst bins are skipped, dB re the peak.
 BAND_LEVEL_DB = -60.0
@@ -476,8 +477,8 @@ class Synthesizer:
     ) -> NDArray[np.complex128]:
         """Transfer function of every path, shape (n_paths, n_bins), without E(f).
 
-        The readable NumPy form of DESIGN 5.5 (the compiled kernel used by :meth:`ascan`
-        is tested against it).
+        The readable NumPy form of docs/physics.md, section 8 (the compiled kernel used by
+        :meth:`ascan` is tested against it).
 
         Parameters
         ----------

@@ -1,4 +1,4 @@
-"""Periodic-permanent-magnet (PPM) EMAT as a wavenumber filter (DESIGN 5.2).
+"""Periodic-permanent-magnet (PPM) EMAT as a wavenumber filter (docs/physics.md, section 2).
 
 Model: 2P transverse line forces of alternating sign at pitch ``lambda_P / 2`` along the
 transducer's +x (wave) axis, centred on the transducer, each of length ``W`` (the

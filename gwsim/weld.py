@@ -1,4 +1,4 @@
-"""Reflection and transmission of SH modes at a butt weld (DESIGN 5.4).
+"""Reflection and transmission of SH modes at a butt weld (docs/physics.md, section 5).
 
 The weld is modelled as a local thickness change, ``h(x) = d + cap(x) + root(x)`` across
 the weld (x normal to its centre line, x = 0 on it):

@@ -1,4 +1,4 @@
-"""Echo extraction, direction finding and bistatic ranging (paper 3.1, DESIGN 7).
+"""Echo extraction, direction finding and bistatic ranging (paper 3.1, docs/mapping.md).
 
 Per A-scan: zero-phase band-pass, cross-correlation with the stored excitation, Hilbert
 envelope, normalisation, dead-zone and direct-signal gating, local maxima above the
@@ -695,7 +695,7 @@ def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTabl
 
 
 def _range(t: float, c: float, xr: float, yr: float, direction: int) -> float:
-    """Bistatic range, m (DESIGN 7); nan when L < |y_R|."""
+    """Bistatic range, m (docs/mapping.md); nan when L < |y_R|."""
     length = c * t
     s = length * length - yr * yr
     if s < 0:

@@ -1,4 +1,5 @@
-"""The grid convention (DESIGN 3) and the log-odds update (paper Algorithm 1).
+"""The grid convention (docs/design.md, "Frames and the grid") and the log-odds update
+(paper Algorithm 1).
 
 World frame x right, y up, metres. Grid arrays are indexed ``(row, col) = (iy, ix)``;
 ``origin`` is the world position of the lower-left corner of cell (0, 0); cell (iy, ix)

@@ -226,7 +226,8 @@ def apply_cones_to_grid(
     With ``params.shadowing`` (the default) the free region of each cone stops at the
     first cell of ``evidence`` >= ``params.shadow_evidence`` along each ray (less
     ``alpha / 2``); ``evidence`` defaults to :func:`occupied_evidence` of ``cones``. The
-    cones are applied in order (Algorithm 1); without shadowing this is DESIGN 7's rule.
+    cones are applied in order (Algorithm 1); without shadowing this is the free rule of
+    docs/mapping.md, section 2.
     """
     from ._kernel import apply_cones
 

@@ -1,7 +1,8 @@
 """Matched filtering with the reference echo, and the two-echo fit of merged peaks.
 
 When the dataset carries a ``reference`` echo (the pulse-echo A-scan of a straight edge
-``reference_distance`` away, DESIGN 5.6; for measured data, a calibration edge), the
+``reference_distance`` away, docs/design.md, "Amplitude unit"; for measured data, a
+calibration edge), the
 received echoes have its shape: same excitation, same transducer response, SH0 is not
 dispersive. The A-scan is then modelled near each detection as a sum of shifted,
 phase-rotated copies of the reference,

@@ -122,13 +122,13 @@ class MappingParams:
         m, largest range the sensor model trusts (paper 3.2: 3 m).
     no_echo_range : float or None
         m, how far a cone with no echo (below z_max) is marked free; None = z_max, the
-        rule of DESIGN 7; 0 = such cones change nothing. See docs/mapping.md.
+        unshadowed rule of docs/mapping.md, section 2; 0 = such cones change nothing.
     shadowing : bool
         Reflector shadowing (default True): the free region of every cone stops, along
         each ray, at the first cell whose occupied evidence (the sum of all cones'
         occupied increments) is >= ``shadow_evidence``, less ``alpha / 2``; an SH wave
         does not pass a free edge, so a measurement says nothing behind one. False =
-        DESIGN 7's rule exactly. See docs/mapping.md.
+        the unshadowed rule of docs/mapping.md, section 2. See docs/mapping.md.
     shadow_evidence : float
         Occupied evidence (log-odds units, no prior, no clamping) that blocks free
         sweeps; default 1.7 = 2 * l_occ, two on-axis hits (see docs/mapping.md).

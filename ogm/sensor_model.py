@@ -1,4 +1,4 @@
-"""Inverse sensor model: the corrected Algorithm 2 of the paper (DESIGN 7).
+"""Inverse sensor model: the corrected Algorithm 2 of the paper (docs/mapping.md).
 
 For a cell at distance ``r`` from the generator and angle
 ``phi = wrap(atan2(yi - y, xi - x) - theta_beam)`` from the beam axis, and the echo ranges
@@ -56,7 +56,7 @@ def inverse_sensor_model(
     ranges : sequence of float
         Echo ranges of this direction, m (any order; those >= z_max are ignored).
     no_echo_range : float or None
-        m, free range of a cone without echoes; None = z_max (DESIGN 7).
+        m, free range of a cone without echoes; None = z_max (docs/mapping.md).
 
     Returns
     -------

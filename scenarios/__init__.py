@@ -1,6 +1,6 @@
 """Declarative scenario files for gwogm: frozen dataclasses, strict TOML loader, registry.
 
-This package knows no physics (DESIGN section 2). Example::
+This package knows no physics (docs/design.md, "Stages"). Example::
 
     >>> import scenarios
     >>> s = scenarios.load("paper-fea-plate-v1")

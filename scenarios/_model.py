@@ -1,4 +1,4 @@
-"""Frozen dataclasses for the tables of a scenario file (DESIGN section 4).
+"""Frozen dataclasses for the tables of a scenario file (docs/design.md, "Scenario files").
 
 All quantities are SI (m, s, Hz, m/s, kg/m^3); angles are stored in degrees and levels
 in dB exactly as in the file, in fields whose names end in ``_deg`` and ``_db``.
@@ -164,7 +164,7 @@ class Acquisition:
 
 @dataclass(frozen=True)
 class Noise:
-    """White noise level: SNR in dB at the reference echo (DESIGN 5.6)."""
+    """White noise level: SNR in dB at the reference echo (docs/design.md, "Amplitude unit")."""
 
     snr_db: float = 40.0
 

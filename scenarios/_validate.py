@@ -1,4 +1,4 @@
-"""Physical validation of a parsed scenario (DESIGN section 4, issue 2 item 3).
+"""Physical validation of a parsed scenario (docs/design.md, "Scenario files", issue 2 item 3).
 
 Each check raises :class:`~scenarios.errors.ScenarioError` naming the key; soft problems
 emit :class:`~scenarios.errors.ScenarioWarning`.
@@ -269,7 +269,7 @@ def _check_sensors(s: m.Scenario, poly: Polygon) -> None:
 
 def _soft_checks(s: m.Scenario, poly: Polygon) -> None:
     # Phase matching: mode n at wavenumber 2 pi / lambda_P has
-    # f = c_T / (2 pi) * sqrt(k^2 + (n pi / d)^2)  (DESIGN 5.1-5.2).
+    # f = c_T / (2 pi) * sqrt(k^2 + (n pi / d)^2)  (docs/physics.md, sections 1-2).
     n = int(s.acquisition.modes[0][2:])
     k = 2 * np.pi / s.transducer.wavelength
     f_match = s.material.shear_velocity / (2 * np.pi) * math.hypot(k, n * np.pi / s.plate.thickness)

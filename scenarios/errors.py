@@ -1,7 +1,7 @@
 """Typed errors of the scenarios package.
 
 Every error names the file, the key and the reason, so the command line can print
-one line and exit 2 (DESIGN section 9).
+one line and exit 2 (docs/design.md, "Errors and exit codes").
 """
 
 from __future__ import annotations

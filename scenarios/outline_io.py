@@ -8,7 +8,7 @@ Reading (``plate.outline_file``):
   mid-thickness (the plane ``z = (z_min + z_max) / 2``) and the section is read as above.
 
 Coordinates are read as metres, whatever unit metadata the file carries: units are never
-guessed (DESIGN section 3), and trimesh reads a DXF's ``$LUNITS`` (a display format)
+guessed (docs/design.md, "Units"), and trimesh reads a DXF's ``$LUNITS`` (a display format)
 as a unit, so that metadata is not trustworthy either. Scale the drawing to metres.
 
 Writing (``gwogm scenario export``): :func:`write_dxf` writes the outline and holes as

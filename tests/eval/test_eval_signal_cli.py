@@ -100,7 +100,8 @@ def test_sweep_picture(tmp_path: Path) -> None:
 
 
 def test_map_no_shadowing_flag(dataset: Path, tmp_path: Path) -> None:
-    """``gwogm map --no-shadowing`` maps with DESIGN 7's literal free rule and says so."""
+    """``gwogm map --no-shadowing`` maps with the free rule without shadowing (docs/mapping.md,
+    section 2) and says so."""
     import ogm
 
     a, b = tmp_path / "a.h5", tmp_path / "b.h5"

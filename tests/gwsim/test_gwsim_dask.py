@@ -1,4 +1,5 @@
-"""The dask executor against the serial run (DESIGN 3: results independent of workers).
+"""The dask executor against the serial run: results independent of workers
+(docs/design.md, "Determinism").
 
 Outside truth: the serial in-process run (``workers=1``) of the same scenario and seed.
 A 2-worker LocalCluster must give the same bytes in every A-scan and the same truth

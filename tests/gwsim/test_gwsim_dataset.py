@@ -58,7 +58,8 @@ def _assert_same(a: Path, b: Path) -> None:
 
 
 def test_contract_layout(tmp_path: Path) -> None:
-    """DESIGN section 6 names, shapes and attributes; xarray opens it with named dims."""
+    """Names, shapes and attributes of docs/design.md, "Dataset file"; xarray opens it with
+    named dims."""
     xr = pytest.importorskip("xarray")
     s = _line(4)
     out = simulate_dataset(s, tmp_path / "d.h5", seed=3, workers=1, progress=False)

@@ -1,4 +1,4 @@
-"""Receiver electronics: noise level, dead zone, digitiser (DESIGN 5.6)."""
+"""Receiver electronics: noise level, dead zone, digitiser (docs/physics.md, section 9)."""
 
 from __future__ import annotations
 

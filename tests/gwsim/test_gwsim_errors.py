@@ -3,7 +3,7 @@ nothing else, and with every source off the A-scans are those without the table.
 
 Outside truths: the white-noise stream of pose i is ``SeedSequence(seed, spawn_key=(i,))``
 (gwsim.simulate, unchanged since before the table existed); arrival times are path length
-over velocity (DESIGN 5.5); a random walk with step variance s^2 d has a spread of
+over velocity (docs/physics.md, section 8); a random walk with step variance s^2 d has a spread of
 s sqrt(distance).
 """
 

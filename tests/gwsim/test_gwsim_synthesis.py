@@ -124,7 +124,8 @@ def test_attenuation_is_db_per_metre() -> None:
 
 
 def test_reference_echo_peaks_at_one() -> None:
-    """The stored reference A-scan is the unit of amplitude (DESIGN 5.6), and a real
+    """The stored reference A-scan is the unit of amplitude (docs/design.md, "Amplitude
+    unit"), and a real
     monostatic wall at 1 m on axis reproduces it (same physics, independent path)."""
     s = rectangle(att=0.5, receivers="[[0.0, 0.0]]", path="[[1.0, 0.5]]", duration=1.0e-3)
     sim = PoseSimulator(s)

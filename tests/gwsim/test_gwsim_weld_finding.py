@@ -94,7 +94,7 @@ def test_sweep_mode_dominance() -> None:
 
 @pytest.mark.parametrize("f", [128e3, 145.5e3])
 def test_sh0_weld_echo_below_threshold_on_lab_plate(f: float) -> None:
-    """DESIGN 5.4: the SH0 echo of the butt weld in paper-lab-plate-v1 is below the
+    """docs/physics.md, section 5: the SH0 echo of the butt weld in paper-lab-plate-v1 is below the
     detection threshold at every pose (22 mm PPM at its SH0 frequency, and at 128 kHz)."""
     s = scenarios.load("paper-lab-plate-v1", {"excitation.frequency": f})
     sim = PoseSimulator(s)

@@ -67,7 +67,8 @@ def test_wavenumber_odd_in_omega() -> None:
 
 
 def test_phase_matched_frequency_published_values() -> None:
-    """Paper section 2.1/4.1 and DESIGN 5.2: 25 mm period in 10 mm steel: SH0 at 128 kHz,
+    """Paper section 2.1/4.1 and docs/physics.md, section 2: 25 mm period in 10 mm steel:
+    SH0 at 128 kHz,
     SH1 at ~205 kHz; check 2 pi / k_n(f) = lambda at the returned f."""
     f0 = modes.phase_matched_frequency(0, 0.025, D, CT)
     f1 = modes.phase_matched_frequency(1, 0.025, D, CT)

@@ -1,4 +1,4 @@
-"""Tests of gwsim.reflection (free plate edge, DESIGN 5.4)."""
+"""Tests of gwsim.reflection (free plate edge, docs/physics.md, section 4)."""
 
 from __future__ import annotations
 
@@ -42,7 +42,8 @@ def _brute_free_edge(theta: float, nu: float) -> tuple[complex, complex]:
 
 
 def test_s0_velocity_published() -> None:
-    """c_S0 = c_T sqrt(2/(1-nu)) ~ 5370 m/s for c_T 3200 m/s, nu 0.29 (DESIGN 5.4)."""
+    """c_S0 = c_T sqrt(2/(1-nu)) ~ 5370 m/s for c_T 3200 m/s, nu 0.29 (docs/physics.md,
+    section 4)."""
     assert reflection.s0_velocity(3200.0, NU) == pytest.approx(5370.76, abs=0.01)
 
 

@@ -1,4 +1,4 @@
-"""Tests of gwsim.transducer (PPM EMAT array factor and directivity, DESIGN 5.2)."""
+"""Tests of gwsim.transducer (PPM EMAT array factor and directivity, docs/physics.md, section 2)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Tests of gwsim.weld (layered transfer-matrix model of a weld, DESIGN 5.4)."""
+"""Tests of gwsim.weld (layered transfer-matrix model of a weld, docs/physics.md, section 5)."""
 
 from __future__ import annotations
 

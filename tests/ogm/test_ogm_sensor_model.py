@@ -72,7 +72,8 @@ def test_model_against_hand_table(r, phi, ranges, state, inc):
 
 
 def _params(**kw):
-    """DESIGN 7's original rule (no shadowing) unless ``shadowing=True`` is given."""
+    """The free rule without shadowing (docs/mapping.md, section 2) unless ``shadowing=True``
+    is given."""
     base = dict(beta=0.2, sigma=0.1, z_max=3.0, alpha=0.01, shadowing=False)
     base.update(kw)
     return MappingParams(**base)

@@ -190,7 +190,8 @@ def test_oblique_no_echo_cone_does_not_erase_a_mapped_edge(shadowing):
         assert edge >= 0.65
         assert all(b == 0.5 for b in beyond)  # behind the edge: unknown
     else:
-        assert edge < 0.65  # DESIGN 7's rule: the no-echo sweep clears the edge
+        # without shadowing (docs/mapping.md, section 2) the no-echo sweep clears the edge
+        assert edge < 0.65
         assert all(b < 0.4 for b in beyond)  # and frees the far side
 
 

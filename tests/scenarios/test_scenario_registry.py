@@ -80,7 +80,7 @@ def test_round_trip_of_awkward_strings() -> None:
 
 
 def test_paper_facts_of_builtins() -> None:
-    """Values the paper states (sections 3, 4.1, 4.2) and DESIGN section 10."""
+    """Values the paper states (sections 3, 4.1, 4.2) and docs/design.md, "Paper facts"."""
     fea = scenarios.load("paper-fea-plate-v1")
     assert fea.excitation.frequency == 128e3 and fea.excitation.cycles == 4
     assert fea.transducer.wavelength == 0.025

@@ -305,7 +305,7 @@ def test_warns_when_frequency_far_from_phase_match(write_doc: Any) -> None:
 
 def test_warns_about_sh1_phase_match(write_doc: Any) -> None:
     """SH1 in 10 mm steel at a 25 mm period: f = c_T sqrt(1/lambda^2 + 1/(2d)^2) = 204.9 kHz
-    (DESIGN 5.2: ~205 kHz)."""
+    (docs/physics.md, section 2: ~205 kHz)."""
     doc = base_doc()
     doc["acquisition"] = {"modes": ["SH1"]}
     with pytest.warns(ScenarioWarning, match="204900 Hz"):
