@@ -20,6 +20,8 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
+from gwcore.atomic import atomic_path
+
 from .defaults import PAPER_SIGMA_MM
 from .errors import EvalInputError
 from .truth import TrueGeometry
@@ -28,6 +30,7 @@ if TYPE_CHECKING:
     from .scores import Scored
 
 __all__ = [
+    "image_formats",
     "KIND_STYLE",
     "plot_arrangements",
     "plot_ascan",
@@ -65,12 +68,19 @@ def _pyplot() -> Any:
     return plt
 
 
+def image_formats() -> set[str]:
+    """File extensions (without the dot) that the figures of every stage can be saved as:
+    matplotlib's, which every ``plots.py`` saves through."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return set(FigureCanvasBase.get_supported_filetypes())
+
+
 def _save(fig: Any, path: str | os.PathLike[str]) -> Path:
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    tmp = p.with_name(f".{p.name}.tmp.png")
-    fig.savefig(tmp, dpi=120, bbox_inches="tight")
-    os.replace(tmp, p)
+    with atomic_path(p, suffix=p.suffix or ".png") as tmp:
+        fig.savefig(tmp, dpi=120, bbox_inches="tight")
     return p
 
 

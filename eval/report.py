@@ -8,6 +8,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from gwcore.atomic import atomic_path
+
 from .defaults import PAPER_SIGMA_MM
 
 __all__ = ["render_report", "write_report"]
@@ -139,9 +141,7 @@ def write_report(
         k: os.path.relpath(Path(v).resolve(), p.resolve().parent) for k, v in (images or {}).items()
     }
     p.parent.mkdir(parents=True, exist_ok=True)
-    tmp = p.with_name(f".{p.name}.tmp")
-    tmp.write_text(
-        render_report(scores, images=rel, title=title, extra_inputs=extra_inputs), encoding="utf-8"
-    )
-    os.replace(tmp, p)
+    text = render_report(scores, images=rel, title=title, extra_inputs=extra_inputs)
+    with atomic_path(p, suffix=".tmp") as tmp:
+        Path(tmp).write_text(text, encoding="utf-8")
     return p

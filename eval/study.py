@@ -30,6 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from gwcore.atomic import atomic_path
+
 from .errors import EvalInputError
 from .scores import write_json
 
@@ -265,13 +267,14 @@ def study(
             rows = list(pool.map(_run_point, jobs))
     files = {"csv": out / "study.csv", "json": out / "study.json"}
     keys = list(rows[0]) if rows else []
-    tmp = files["csv"].with_name(".study.csv.tmp")
-    with open(tmp, "w", newline="", encoding="utf-8") as fh:
+    with (
+        atomic_path(files["csv"], suffix=".tmp") as tmp,
+        open(tmp, "w", newline="", encoding="utf-8") as fh,
+    ):
         w = csv.DictWriter(fh, fieldnames=keys)
         w.writeheader()
         for r in rows:
             w.writerow({k: "" if r[k] is None else r[k] for k in keys})
-    os.replace(tmp, files["csv"])
     write_json(
         {"scenario": str(scenario), "base_seed": seed, "overrides": base, "axes": grid_axes,
          "rows": rows},

@@ -13,14 +13,19 @@ import os
 import tempfile
 from collections.abc import Iterator
 
-__all__ = ["atomic_path", "umask_mode"]
+__all__ = ["atomic_path", "umask", "umask_mode"]
+
+
+def umask() -> int:
+    """The process umask (read without changing it for longer than the call)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def umask_mode() -> int:
     """The mode a new file gets from ``open()``: ``0o666`` less the process umask."""
-    mask = os.umask(0)
-    os.umask(mask)
-    return 0o666 & ~mask
+    return 0o666 & ~umask()
 
 
 @contextlib.contextmanager

@@ -55,19 +55,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 
+from .atomic import umask
 from .errors import OutputError
 
-__all__ = ["OutputSet", "check_output", "same_file", "umask"]
+__all__ = ["OutputSet", "check_output", "same_file"]
 
 _STAGE_PREFIX = ".gwogm-"
 PathLike = str | os.PathLike[str]
-
-
-def umask() -> int:
-    """The process umask (read without changing it for longer than the call)."""
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
 
 
 def same_file(a: PathLike, b: PathLike) -> bool:

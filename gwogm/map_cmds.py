@@ -6,6 +6,7 @@ import argparse
 import math
 
 from gwcore.outputs import OutputSet
+from ogm.params import MAX_ECHOES_PER_DIRECTION
 
 from . import options
 from .simulate_cmds import add_max_memory_option
@@ -75,9 +76,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--echoes-per-direction",
-        type=options.bounded_int(1, options.MAX_ECHOES_PER_DIRECTION),
+        type=options.bounded_int(1, MAX_ECHOES_PER_DIRECTION),
         metavar="N",
-        help=f"echoes kept, 1..{options.MAX_ECHOES_PER_DIRECTION} (default 2)",
+        help=f"echoes kept, 1..{MAX_ECHOES_PER_DIRECTION} (default 2)",
     )
     p.add_argument(
         "--z-max",

@@ -18,9 +18,9 @@ from pathlib import Path
 from gwcore.errors import InputError
 
 __all__ = [
+    "add_executor_options",
     "MAX_SEED",
     "MAX_WORKERS",
-    "MAX_ECHOES_PER_DIRECTION",
     "MAX_SWEEP_FREQUENCIES",
     "seed",
     "workers",
@@ -39,9 +39,6 @@ __all__ = [
 MAX_SEED = 2**63 - 1
 #: Most worker processes a command forks (a 2-core laptop to a large node).
 MAX_WORKERS = 256
-#: Most echoes kept per direction: the paper keeps 2; each one is a row per direction of
-#: every pose and a cone in the grid update.
-MAX_ECHOES_PER_DIRECTION = 64
 #: Most excitation frequencies of one ``sweep`` (each is a full simulation of one pose).
 MAX_SWEEP_FREQUENCIES = 1000
 
@@ -141,10 +138,10 @@ def input_file(path: str | os.PathLike[str], label: str = "", what: str = "") ->
 
 def image_output(text: str) -> str:
     """A file name whose extension matplotlib can write (checked at parse time)."""
-    ext = Path(text).suffix.lower().lstrip(".")
-    from matplotlib.backend_bases import FigureCanvasBase
+    from eval.plots import image_formats
 
-    known = FigureCanvasBase.get_supported_filetypes()
+    ext = Path(text).suffix.lower().lstrip(".")
+    known = image_formats()
     if not ext:
         raise argparse.ArgumentTypeError(f"{text}: no image extension; give e.g. .png")
     if ext not in known:
@@ -152,6 +149,22 @@ def image_output(text: str) -> str:
             f"{text}: matplotlib cannot write .{ext} images; use one of {', '.join(sorted(known))}"
         )
     return text
+
+
+def add_executor_options(p: argparse.ArgumentParser) -> None:
+    """``--executor`` and ``--scheduler``, as simulate and study take them."""
+    p.add_argument(
+        "--executor",
+        choices=("process", "dask"),
+        default="process",
+        help="local process pool (default) or dask.distributed (extra [dask])",
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="dask scheduler address; without one a LocalCluster starts",
+    )
 
 
 def clamp_workers(requested: int | None, tasks: int, what: str = "--workers") -> int | None:

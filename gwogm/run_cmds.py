@@ -106,17 +106,6 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help=f"grid points run in parallel, 1..{options.MAX_WORKERS} (at most one per point)",
     )
-    s.add_argument(
-        "--executor",
-        choices=("process", "dask"),
-        default="process",
-        help="local process pool (default) or dask.distributed (extra [dask])",
-    )
-    s.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDRESS",
-        help="dask scheduler address; without one a LocalCluster starts",
-    )
+    options.add_executor_options(s)
     add_set_option(s)
     s.set_defaults(func=_study)

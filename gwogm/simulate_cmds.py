@@ -157,18 +157,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--resume", action="store_true", help="continue an interrupted run")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument(
-        "--executor",
-        choices=("process", "dask"),
-        default="process",
-        help="local process pool (default) or dask.distributed (extra [dask])",
-    )
-    p.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDRESS",
-        help="dask scheduler address; without one a LocalCluster starts",
-    )
+    options.add_executor_options(p)
     add_max_memory_option(p)
     add_set_option(p)
     p.set_defaults(func=_simulate)

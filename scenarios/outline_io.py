@@ -21,13 +21,13 @@ trimesh is imported inside the functions: only scenarios that use files need it.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from shapely.geometry import Polygon
+
+from gwcore.atomic import atomic_path
 
 from ._model import Ring, Scenario
 from .errors import ScenarioError
@@ -140,15 +140,8 @@ def read_outline(path: Path, *, src: str) -> tuple[Ring, tuple[Ring, ...]]:
 
 def atomic_write(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file in the same folder."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_path(path, suffix=".tmp") as tmp:
+        Path(tmp).write_bytes(data)
 
 
 def dxf_text(scenario: Scenario) -> str:

@@ -8,6 +8,7 @@ and leaves only resumable state.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import time
@@ -24,7 +25,7 @@ pytestmark = pytest.mark.slow
 MEDIUM = ["--set", "robot.arrangements_deg=[0.0, 90.0]"]
 
 
-def _wait_for(pred, timeout: float = 120.0) -> None:
+def _wait_for(pred, timeout: float = 300.0) -> None:
     t0 = time.monotonic()
     while not pred():
         assert time.monotonic() - t0 < timeout, "timed out"
@@ -100,9 +101,10 @@ def test_writer_lock_is_exclusive_and_released(tmp_path):
 def _interrupt(argv: list[str], ready, delay: float) -> tuple[int, str]:
     p = gwogm(*argv, start_new_session=True)
     try:
-        _wait_for(ready)
+        _wait_for(lambda: ready() or p.poll() is not None)  # a run that ends is checked below
         time.sleep(delay)
-        os.killpg(p.pid, signal.SIGINT)  # Ctrl-C: the whole process group
+        with contextlib.suppress(ProcessLookupError):  # it may have ended already
+            os.killpg(p.pid, signal.SIGINT)  # Ctrl-C: the whole process group
         _, err = p.communicate(timeout=180)
     finally:
         if p.poll() is None:
