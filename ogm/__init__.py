@@ -7,7 +7,7 @@ the simulator. Pipeline::
     params = MappingParams.from_dataset(ds)      # [mapping] table of scenario_toml, if any
     echoes = extract_echoes(ds, params)          # EchoTable
     m = build_map(ds, params)                    # OccupancyMap
-    write_map(m, "map.h5"); write_png(m, "map.png", truth=ds.truth)
+    write_map(m, "map.h5"); write_png(m, "map.png")
     write_ros_map(m, "map")                      # map.pgm + map.yaml
 
 See ``docs/mapping.md``.
