@@ -66,3 +66,23 @@ def test_importing_gwsim_loads_neither_fullwave_nor_matplotlib() -> None:
 def test_no_import_circle_between_simulate_and_executors() -> None:
     assert "gwsim.executors" in _imports(ROOT / "gwsim" / "simulate.py")
     assert "gwsim.simulate" not in _imports(ROOT / "gwsim" / "executors.py")
+
+
+#: The import rules of docs/design.md, "Imports": the project packages each may import.
+ALLOWED = {
+    "gwcore": set(),
+    "scenarios": {"gwcore"},
+    "gwsim": {"scenarios", "gwcore"},
+    "fullwave": {"gwsim", "scenarios", "gwcore"},
+    "ogm": {"gwcore"},
+    "eval": {"ogm", "gwsim", "scenarios", "gwcore"},
+    "gwogm": {"gwcore", "scenarios", "gwsim", "fullwave", "ogm", "eval"},
+}
+
+
+def test_every_package_imports_only_what_design_md_allows() -> None:
+    """No import runs back up; ogm never imports the simulator; nothing imports the CLI."""
+    for pkg, allowed in ALLOWED.items():
+        for p in _modules(pkg):
+            used = {n.split(".")[0] for n in _imports(p)} & set(PACKAGES)
+            assert used - {pkg} <= allowed, (p, sorted(used - {pkg} - allowed))
