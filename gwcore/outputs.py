@@ -3,10 +3,9 @@
 A command that writes files declares them on one :class:`OutputSet`, together with the
 files it reads, before it does any work::
 
-    with OutputSet(inputs=[dataset], what="map") as out:
-        tmp_map = out.file(args.output, "-o")        # checked now, written later
-        tmp_png = out.file(args.png, "--png")
-        out.check()                                  # outputs distinct from each other
+    with OutputSet(inputs=[dataset]) as out:
+        tmp_map = out.file(args.output, "-o")        # checked now (also against the other
+        tmp_png = out.file(args.png, "--png")        # outputs), written later
         ... work ...
         write_map(m, tmp_map); write_png(m, tmp_png)
     # leaving the block without an error renames every staged file into place
