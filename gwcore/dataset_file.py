@@ -46,7 +46,7 @@ from .dataset_schema import (
     validate_header,
 )
 from .errors import DatasetFormatError, OutputError
-from .h5 import open_checked
+from .h5 import open_checked, os_reason
 
 __all__ = [
     "AScans",
@@ -413,9 +413,8 @@ def _read_block(d: Any, path: str, p0: int, p1: int) -> np.ndarray:
     try:
         block = np.asarray(d[p0:p1], dtype=np.float32)
     except OSError as e:
-        reason = str(e).split("(")[0].strip() or type(e).__name__
         raise DatasetFormatError(
-            f"{path}: variable 'ascan' of poses {p0}-{p1 - 1} cannot be read ({reason})"
+            f"{path}: variable 'ascan' of poses {p0}-{p1 - 1} cannot be read ({os_reason(e)})"
         ) from None
     check_ascan_block(path, p0, block)
     return block
@@ -448,9 +447,8 @@ class AScans:
             try:
                 a = np.asarray(f["ascan"][key], dtype=np.float32)
             except OSError as e:
-                reason = str(e).split("(")[0].strip() or type(e).__name__
                 raise DatasetFormatError(
-                    f"{self.path}: variable 'ascan' cannot be read ({reason})"
+                    f"{self.path}: variable 'ascan' cannot be read ({os_reason(e)})"
                 ) from None
         if not np.all(np.isfinite(a)):
             first = key[0] if isinstance(key, tuple) and key else key
@@ -642,20 +640,20 @@ def read_dataset(path: str | os.PathLike[str]) -> Dataset:
     p = os.fspath(path)
     with open_checked(p, FORMAT, FORMAT_VERSION, what="dataset", error=DatasetFormatError) as f:
         header = validate_header(f, p)
+    v = header.variables
 
-        def arr(name: str, dtype: Any = np.float64) -> np.ndarray:
-            return np.asarray(f[name][()], dtype=dtype)
+    def arr(name: str, dtype: Any = np.float64) -> np.ndarray:
+        return np.asarray(v[name], dtype=dtype)
 
-        reference = arr("reference", np.float32) if "reference" in f else None
-        return Dataset(
-            path=p,
-            ascan=AScans(path=p, shape=header.shape),
-            time=arr("time"),
-            pose=arr("pose"),
-            arrangement=arr("arrangement"),
-            receiver_offset=arr("receiver_offset"),
-            generator_offset=arr("generator_offset"),
-            excitation=arr("excitation"),
-            reference=reference,
-            attrs=header.attrs,
-        )
+    return Dataset(
+        path=p,
+        ascan=AScans(path=p, shape=header.shape),
+        time=arr("time"),
+        pose=arr("pose"),
+        arrangement=arr("arrangement"),
+        receiver_offset=arr("receiver_offset"),
+        generator_offset=arr("generator_offset"),
+        excitation=arr("excitation"),
+        reference=arr("reference", np.float32) if "reference" in v else None,
+        attrs=header.attrs,
+    )

@@ -123,10 +123,13 @@ class Header:
     attrs : root attributes as Python values; ``group_velocity`` m/s and ``beta`` rad
         always, ``sample_rate`` Hz (from ``time`` when absent), ``dead_zone`` s (0 when
         absent), others when present
+    variables : every variable but ``ascan`` present in the file, as read and checked
+        (their stored dtypes), so that a reader need not read them again
     """
 
     shape: tuple[int, int, int, int]
     attrs: dict[str, Any]
+    variables: dict[str, np.ndarray]
 
 
 def _sizes(f: Any, p: str) -> dict[str, int]:
@@ -299,23 +302,26 @@ def validate_header(f: Any, path: str) -> Header:
         _check_variable(f, p, v, sizes)
     _check_sizes(p, sizes)
     _check_storage(f, p, sizes)
-    time = np.asarray(f["time"][()], dtype=np.float64)
+    variables = {
+        v.name: np.asarray(f[v.name][()]) for v in VARIABLES if v.name != "ascan" and v.name in f
+    }
+    time = variables["time"].astype(np.float64, copy=False)
     rate = _check_time_axis(p, time)
-    for v in VARIABLES:
-        if v.name not in ("ascan", "time") and v.name in f:
-            _finite(p, v.name, np.asarray(f[v.name][()]))
+    for name, a in variables.items():
+        if name != "time":
+            _finite(p, name, a)
     attrs = _root_attrs(f, p, record=float(time[-1]))
     attrs["sample_rate"] = _check_sample_rate(p, rate, attrs)
     attrs.setdefault("dead_zone", 0.0)
-    if "excitation" in f and f["excitation"].shape[0] < 1:
+    if variables["excitation"].shape[0] < 1:
         raise DatasetFormatError(f"{p}: variable 'excitation' is empty")
-    if "reference" in f and f["reference"].shape[0] < 2:
+    if "reference" in variables and variables["reference"].shape[0] < 2:
         raise DatasetFormatError(
-            f"{p}: variable 'reference' has {f['reference'].shape[0]} sample(s); expected a "
-            "1-D A-scan sampled from t = 0 at the sample rate"
+            f"{p}: variable 'reference' has {variables['reference'].shape[0]} sample(s); "
+            "expected a 1-D A-scan sampled from t = 0 at the sample rate"
         )
     shape = (sizes["pose"], sizes["arrangement"], sizes["receiver"], sizes["time"])
-    return Header(shape=shape, attrs=attrs)
+    return Header(shape=shape, attrs=attrs, variables=variables)
 
 
 def check_ascan_block(path: str, first_pose: int, block: np.ndarray) -> None:

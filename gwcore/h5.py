@@ -14,7 +14,7 @@ import numpy as np
 
 from .errors import FormatError
 
-__all__ = ["open_checked", "plain", "real_scalar", "text_attr"]
+__all__ = ["open_checked", "os_reason", "plain", "real_scalar", "text_attr"]
 
 
 def plain(value: Any) -> Any:
@@ -28,6 +28,11 @@ def plain(value: Any) -> Any:
     if isinstance(value, np.generic):
         return value.item()
     return value
+
+
+def os_reason(e: OSError) -> str:
+    """The first clause of an h5py/HDF5 OSError, for a one-line message."""
+    return str(e).split("(")[0].strip().rstrip(",") or type(e).__name__
 
 
 def _describe(value: Any) -> str:
@@ -131,8 +136,7 @@ def open_checked(
     try:
         f = h5py.File(p, "r")
     except OSError as e:
-        reason = str(e).split("(")[0].strip().rstrip(",") or type(e).__name__
-        raise error(f"{p}: not an HDF5 file ({reason})") from None
+        raise error(f"{p}: not an HDF5 file ({os_reason(e)})") from None
     try:
         got = plain(f.attrs.get("format", None))
         if got != fmt:

@@ -25,7 +25,7 @@ import numpy as np
 
 from .atomic import atomic_path
 from .errors import MapFormatError
-from .h5 import open_checked, plain, real_scalar, text_attr
+from .h5 import open_checked, os_reason, plain, real_scalar, text_attr
 
 __all__ = [
     "MAP_FORMAT",
@@ -137,7 +137,7 @@ def _log_odds(f: Any, p: str) -> tuple[np.ndarray, tuple[float, float], float]:
     try:
         lo = np.asarray(d[()], dtype=np.float32)
     except OSError as e:
-        raise MapFormatError(f"{p}: 'log_odds' cannot be read ({e})") from None
+        raise MapFormatError(f"{p}: 'log_odds' cannot be read ({os_reason(e)})") from None
     if not np.all(np.isfinite(lo)):
         bad = int(np.count_nonzero(~np.isfinite(lo)))
         raise MapFormatError(f"{p}: 'log_odds' holds {bad} NaN or Inf cell(s)")
