@@ -16,7 +16,7 @@ __all__ = ["register"]
 
 def _map(args: argparse.Namespace) -> int:
     import ogm
-    from gwsim.budget import check_memory
+    from gwcore.resources import check_memory
     from ogm.budget import map_memory
 
     dataset = options.input_file(args.dataset, what="dataset")

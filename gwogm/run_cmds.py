@@ -19,7 +19,8 @@ def _run(args: argparse.Namespace) -> int:
     import scenarios
     from eval.run import run
     from eval.scores import headline
-    from gwsim.budget import check_memory, simulate_memory
+    from gwcore.resources import check_memory
+    from gwsim.budget import simulate_memory
 
     # the run's library writes its folder as it goes (the map records the dataset's path
     # in it), so the folder is checked, not staged

@@ -56,8 +56,9 @@ def check_scheduler(address: str | None) -> None:
 
 def _simulate(args: argparse.Namespace) -> int:
     import scenarios
+    from gwcore.resources import check_memory
     from gwsim import simulate_dataset
-    from gwsim.budget import check_memory, simulate_memory
+    from gwsim.budget import simulate_memory
     from gwsim.dataset import part_path
 
     inputs = scenario_inputs(args.scenario)

@@ -55,7 +55,7 @@ from .transducer import (
 )
 from .weld import weld_coefficients
 
-__all__ = ["REFERENCE_DISTANCE", "ModeBand", "Synthesizer"]
+__all__ = ["REFERENCE_DISTANCE", "ModeBand", "Synthesizer", "record_lengths"]
 
 #: Distance of the reference reflector from the generator, m: 1 m (docs/design.md,
 #: "Amplitude unit").
@@ -134,6 +134,39 @@ def _wedges(paths: Sequence[RayPath]) -> _Wedges:
     )
 
 
+def record_lengths(scenario: Scenario) -> tuple[int, int, int]:
+    """Samples of the record, of the reference echo's record, and the FFT length.
+
+    The FFT is padded so that the tail of the latest arrival (the burst convolved with
+    the two PPM arrays, ~ (cycles + 4P) periods) does not wrap round into the record; the
+    reference echo (2 m of path in the ranging mode) gets a record of its own length, so
+    that it is whole whatever the acquisition duration.
+
+    Returns
+    -------
+    (n_time, n_reference, nfft) : samples at ``acquisition.sample_rate``; nfft a power
+    of two
+    """
+    s = scenario
+    acq, exc = s.acquisition, s.excitation
+    fs = acq.sample_rate
+    n_time = int(round(acq.duration * fs))
+    tail = (exc.cycles + 4 * s.transducer.periods + 8) / exc.frequency
+    c_ref = float(
+        group_velocity(
+            mode_order(acq.modes[0]),
+            exc.frequency,
+            s.plate.thickness,
+            s.material.shear_velocity,
+        )
+    )
+    if not c_ref > 0:
+        c_ref = s.material.shear_velocity
+    n_reference = int(np.ceil((2 * REFERENCE_DISTANCE / c_ref + tail) * fs))
+    n_needed = max(n_time + tail * fs, n_reference)
+    return n_time, n_reference, int(2 ** np.ceil(np.log2(n_needed)))
+
+
 class Synthesizer:
     """Builds A-scans of one scenario from lists of :class:`gwsim.paths.RayPath`.
 
@@ -148,26 +181,8 @@ class Synthesizer:
         self.scenario = s
         acq, exc = s.acquisition, s.excitation
         self.fs = acq.sample_rate
-        self.n_time = int(round(acq.duration * self.fs))
         self.excitation = tone_burst(exc.frequency, exc.cycles, exc.window, self.fs)
-        # Pad so that the tail of the latest arrival (burst convolved with the two PPM
-        # arrays, ~ (cycles + 4P) periods) does not wrap round into the record.
-        tail = (exc.cycles + 4 * s.transducer.periods + 8) / exc.frequency
-        # The reference echo (2 m of path in the ranging mode) gets a record of its own
-        # length, so that it is whole whatever the acquisition duration.
-        c_ref = float(
-            group_velocity(
-                mode_order(acq.modes[0]),
-                exc.frequency,
-                s.plate.thickness,
-                s.material.shear_velocity,
-            )
-        )
-        if not c_ref > 0:
-            c_ref = s.material.shear_velocity
-        self.n_reference = int(np.ceil((2 * REFERENCE_DISTANCE / c_ref + tail) * self.fs))
-        n_needed = max(self.n_time + tail * self.fs, self.n_reference)
-        self.nfft = int(2 ** np.ceil(np.log2(n_needed)))
+        self.n_time, self.n_reference, self.nfft = record_lengths(s)
         freqs = np.fft.rfftfreq(self.nfft, 1.0 / self.fs)
         f_lo, f_hi = burst_band(
             exc.frequency, exc.cycles, exc.window, BAND_LEVEL_DB, f_max=self.fs / 2

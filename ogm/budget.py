@@ -4,31 +4,29 @@
 reading an A-scan: the blocks of A-scans in flight in echo extraction and the grid. The
 command line compares it with a bound before it starts (``gwogm map --max-memory``).
 
-- A block is ``BLOCK_POSES`` poses of (A, R, T) samples (:func:`ogm.echoes.extract_echoes`
-  reads 16 at a time); ``1 + PREFETCH`` blocks are alive at once, each as the float32
-  block read plus ``BLOCK_ARRAYS`` float64 arrays of its size (band-passed signal,
-  envelope, zero-phase signal, matched-filter output, normalised envelope, a temporary).
-- The grid is the extent the map will have (``params.extent``, else the plate outline's
-  bounding box, else the poses' bounding box grown by ``z_max``, each plus ``margin``; as
-  :func:`ogm.mapping.grid_for`, whose echo-dependent extent is never larger), with
-  ``GRID_ARRAYS`` float64 arrays of its cells (log-odds, evidence, shadow and
-  per-arrangement work).
+- A block is ``BLOCK_POSES`` poses of (A, R, T) samples (:data:`ogm.echoes.BLOCK_POSES`,
+  what :func:`ogm.echoes.extract_echoes` reads at a time); ``1 + PREFETCH`` blocks are
+  alive at once, each as the float32 block read plus ``BLOCK_ARRAYS`` float64 arrays of
+  its size (band-passed signal, envelope, zero-phase signal, matched-filter output,
+  normalised envelope, a temporary).
+- The grid is the largest extent the map can have (:func:`ogm.mapping.map_extent` with
+  the poses grown by ``z_max``; :func:`ogm.mapping.grid_for` grows them by the farthest
+  echo, never more), with ``GRID_ARRAYS`` float64 arrays of its cells (log-odds,
+  evidence, shadow and per-arrangement work).
 """
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from .echoes import PREFETCH
+from .echoes import BLOCK_POSES, PREFETCH
 
 if TYPE_CHECKING:
     from .dataset import Dataset
     from .params import MappingParams
 
-__all__ = ["BLOCK_POSES", "BLOCK_ARRAYS", "GRID_ARRAYS", "map_memory"]
+__all__ = ["BLOCK_ARRAYS", "GRID_ARRAYS", "map_memory"]
 
-#: Poses per block of echo extraction.
-BLOCK_POSES = 16
 #: float64 arrays of a block's size alive while it is processed.
 BLOCK_ARRAYS = 6
 #: float64 arrays of the grid's size alive while the map is built.
@@ -36,22 +34,9 @@ GRID_ARRAYS = 6
 
 
 def _grid_cells(ds: Dataset, params: MappingParams) -> float:
-    from .mapping import _outline_bbox
+    from .mapping import map_extent
 
-    if params.extent is not None:
-        x0, y0, x1, y1 = params.extent
-    else:
-        bb = _outline_bbox(ds)
-        if bb is None:
-            g = params.z_max
-            bb = (
-                float(ds.pose[:, 0].min()) - g,
-                float(ds.pose[:, 1].min()) - g,
-                float(ds.pose[:, 0].max()) + g,
-                float(ds.pose[:, 1].max()) + g,
-            )
-        m = params.margin
-        x0, y0, x1, y1 = bb[0] - m, bb[1] - m, bb[2] + m, bb[3] + m
+    x0, y0, x1, y1 = map_extent(ds, params, grow=params.z_max)
     res = params.resolution
     return (abs(x1 - x0) / res + 1) * (abs(y1 - y0) / res + 1)
 

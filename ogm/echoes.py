@@ -46,6 +46,8 @@ __all__ = [
 
 #: Columns of the echo table, in file order (the map format's, ``gwcore.map_file``).
 ECHO_COLUMNS = tuple(ECHO_DTYPES)
+#: Poses per block of A-scans read and processed at a time.
+BLOCK_POSES = 16
 #: Blocks of poses read and processed ahead of the peak picking (worker threads; 2 was
 #: no faster on 2 cores: the FFTs and compiled loops of one block use both).
 PREFETCH = 1
@@ -536,7 +538,7 @@ def _noise_rms(zr: np.ndarray) -> np.ndarray:
 
 
 def _blocks(ds: Dataset, p: MappingParams, s: _Setup) -> Generator[_Block, None, None]:
-    """The processed blocks of A-scans (16 poses each), in pose order.
+    """The processed blocks of A-scans (``BLOCK_POSES`` poses each), in pose order.
 
     ``PREFETCH`` worker threads read and process the next blocks (FFTs and compiled
     loops, which release the GIL) while the caller picks, splits and pairs the peaks of
@@ -547,7 +549,7 @@ def _blocks(ds: Dataset, p: MappingParams, s: _Setup) -> Generator[_Block, None,
     with :func:`contextlib.closing`) the pool is shut down first, then the file closed,
     also after an error.
     """
-    chunks = ds.ascan.iter_chunks(16)
+    chunks = ds.ascan.iter_chunks(BLOCK_POSES)
     reader = _InOrder(chunks)
     jobs = itertools.count()
     with contextlib.closing(chunks), ThreadPoolExecutor(max_workers=PREFETCH) as pool:

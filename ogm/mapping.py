@@ -22,6 +22,7 @@ __all__ = [
     "Cones",
     "cones_of",
     "grid_for",
+    "map_extent",
     "build_map",
     "map_file",
     "apply_cones_to_grid",
@@ -89,6 +90,31 @@ def _outline_bbox(ds: Dataset) -> tuple[float, float, float, float] | None:
     return (pts[:, 0].min(), pts[:, 1].min(), pts[:, 0].max(), pts[:, 1].max())
 
 
+def map_extent(
+    ds: Dataset, params: MappingParams, *, grow: float
+) -> tuple[float, float, float, float]:
+    """(x0, y0, x1, y1) m of a map before its origin is snapped to the cells.
+
+    ``params.extent`` when given; else the plate outline's bounding box from the
+    dataset's ``scenario_toml`` (simulated data) plus ``margin``; else the poses'
+    bounding box grown by ``grow`` m plus ``margin``. :func:`grid_for` grows by the
+    farthest echo; :func:`ogm.budget.map_memory` by ``z_max``, the largest it can be.
+    """
+    if params.extent is not None:
+        x0, y0, x1, y1 = params.extent
+        return x0, y0, x1, y1
+    bb = _outline_bbox(ds)
+    if bb is None:
+        bb = (
+            ds.pose[:, 0].min() - grow,
+            ds.pose[:, 1].min() - grow,
+            ds.pose[:, 0].max() + grow,
+            ds.pose[:, 1].max() + grow,
+        )
+    m = params.margin
+    return bb[0] - m, bb[1] - m, bb[2] + m, bb[3] + m
+
+
 def grid_for(ds: Dataset, echoes: EchoTable, params: MappingParams) -> GridSpec:
     """The grid of a map.
 
@@ -98,21 +124,9 @@ def grid_for(ds: Dataset, echoes: EchoTable, params: MappingParams) -> GridSpec:
     holds every occupied cell (cones without an echo are clipped to it).
     """
     res = params.resolution
-    if params.extent is not None:
-        x0, y0, x1, y1 = params.extent
-    else:
-        bb = _outline_bbox(ds)
-        if bb is None:
-            far = float(np.max(echoes.range[echoes.range < params.z_max], initial=0.0))
-            grow = min(params.z_max, far + params.alpha)
-            bb = (
-                ds.pose[:, 0].min() - grow,
-                ds.pose[:, 1].min() - grow,
-                ds.pose[:, 0].max() + grow,
-                ds.pose[:, 1].max() + grow,
-            )
-        m = params.margin
-        x0, y0, x1, y1 = bb[0] - m, bb[1] - m, bb[2] + m, bb[3] + m
+    far = float(np.max(echoes.range[echoes.range < params.z_max], initial=0.0))
+    x0, y0, x1, y1 = map_extent(ds, params, grow=min(params.z_max, far + params.alpha))
+    if params.extent is None:
         # snap the origin to the resolution so maps of one plate share cell boundaries
         x0, y0 = math.floor(x0 / res) * res, math.floor(y0 / res) * res
     n_cells = (x1 - x0) * (y1 - y0) / res**2

@@ -15,6 +15,8 @@ import shapely
 from shapely.geometry import LineString, Polygon
 from shapely.validation import explain_validity
 
+from gwcore.dataset_schema import MAX_SAMPLES
+
 from . import _model as m
 from .errors import ScenarioError, ScenarioWarning
 from .poses import robot_poses, sensor_positions
@@ -31,8 +33,8 @@ EDGE_CLEARANCE = 1e-4
 MAX_COORD = 1e4
 #: Most measurement poses a scenario may ask for (path length / step).
 MAX_POSES = 1_000_000
-#: Most samples per A-scan (sample_rate x duration).
-MAX_SAMPLES = 100_000_000
+#: Most samples per A-scan (sample_rate x duration): the dataset format's own bound,
+#: gwcore.dataset_schema.MAX_SAMPLES (MAX_SAMPLES is imported from there above).
 
 
 def _positive(src: str, key: str, v: float, *, allow_zero: bool = False) -> None:

@@ -59,7 +59,8 @@ def test_the_bound_refuses_what_the_sample_limit_lets_through():
     """At the scenario validator's MAX_SAMPLES, even one arrangement, one receiver and
     one process are over the default bound: the validator's cap and the budget agree."""
     import scenarios
-    from gwsim.budget import DEFAULT_BOUND, simulate_memory
+    from gwcore.resources import DEFAULT_BOUND
+    from gwsim.budget import simulate_memory
     from scenarios._validate import MAX_SAMPLES
 
     s = scenarios.load(
