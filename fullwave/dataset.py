@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 
-import scenarios
 from scenarios import Scenario
 
 from .solver import FullWaveSimulator
@@ -33,7 +32,7 @@ def simulate_fullwave_dataset(
     :class:`FullWaveSimulator` in reference units, then the scenario's electronics (noise,
     dead zone, digitiser) with the same per-pose seeds unless ``noise=False``.
     """
-    from gwsim.dataset import DatasetContent, DatasetWriter, reflector_columns
+    from gwsim.dataset import DatasetWriter
     from gwsim.simulate import PoseSimulator
 
     out = Path(path)
@@ -41,23 +40,11 @@ def simulate_fullwave_dataset(
     fw = FullWaveSimulator(scenario, spacing=spacing, crop=crop, space_order=space_order)
     fw.calibrate()
     assert fw.reference is not None
-    refl = scenarios.reflectors(scenario)
     attrs = ray.file_attrs(seed)
     attrs["software"] = attrs["software"] + " fullwave (devito)"
     attrs["simulator"] = "fullwave"
     attrs["fullwave_spacing"] = float(spacing)
-    content = DatasetContent(
-        attrs=attrs,
-        time=ray.time,
-        pose=ray.poses,
-        arrangement=ray.arrangements,
-        receiver_offset=ray.receivers,
-        generator_offset=ray.generator,
-        excitation=ray.synth.excitation,
-        reference=fw.reference,
-        reflectors=reflector_columns(refl),
-    )
-    writer = DatasetWriter.open(out, content)
+    writer = DatasetWriter.open(out, ray.dataset_content(seed, attrs=attrs, reference=fw.reference))
     try:
         for i in range(len(ray.poses)):
             rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(i,)))

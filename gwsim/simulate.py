@@ -30,7 +30,7 @@ from .dataset import (
 )
 from .electronics import Electronics
 from .errors import SimulationInputError
-from .executors import make_executor
+from .executors import EXECUTORS, make_executor
 from .modes import mode_order
 from .paths import PathGeometry, RayPath, trace_paths
 from .reflection import s0_velocity
@@ -204,6 +204,30 @@ class PoseSimulator:
                 _append_truth_rows(cols, (index, a, r), rows, g)
         return PoseResult(index, out, _truth_columns(cols))
 
+    def dataset_content(
+        self,
+        seed: int,
+        *,
+        attrs: dict[str, Any] | None = None,
+        reference: NDArray[np.float64] | None = None,
+    ) -> DatasetContent:
+        """Everything of the dataset file but its poses' A-scans and truth rows.
+
+        ``attrs`` default :meth:`file_attrs`; ``reference`` default the synthesizer's
+        reference echo (the full-wave datasets give their own)."""
+        return DatasetContent(
+            attrs=self.file_attrs(seed) if attrs is None else attrs,
+            time=self.time,
+            pose=self.poses,
+            arrangement=self.arrangements,
+            receiver_offset=self.receivers,
+            generator_offset=self.generator,
+            excitation=self.synth.excitation,
+            reference=self.synth.reference if reference is None else reference,
+            reflectors=reflector_columns(scenarios.reflectors(self.scenario)),
+            truth_pose=self.true_poses,
+        )
+
     def file_attrs(self, seed: int) -> dict[str, Any]:
         s = self.scenario
         return {
@@ -269,26 +293,15 @@ def simulate_dataset(
         raise SimulationInputError(f"seed must be a non-negative integer, got {seed}")
     if workers is not None and workers < 1:
         raise SimulationInputError(f"workers must be at least 1, got {workers}")
-    if executor not in ("process", "dask"):
-        raise SimulationInputError(f"executor must be 'process' or 'dask', got {executor!r}")
+    if executor not in EXECUTORS:  # before the file is opened (make_executor says it too)
+        raise SimulationInputError(
+            f"executor must be one of {', '.join(map(repr, EXECUTORS))}, got {executor!r}"
+        )
     nworkers = workers or os.cpu_count() or 1
     out = Path(path)
     sim = PoseSimulator(scenario)
     sim.realise(seed)
-    refl = scenarios.reflectors(scenario)
-    content = DatasetContent(
-        attrs=sim.file_attrs(seed),
-        time=sim.time,
-        pose=sim.poses,
-        arrangement=sim.arrangements,
-        receiver_offset=sim.receivers,
-        generator_offset=sim.generator,
-        excitation=sim.synth.excitation,
-        reference=sim.synth.reference,
-        reflectors=reflector_columns(refl),
-        truth_pose=sim.true_poses,
-    )
-    writer = DatasetWriter.open(out, content, resume=resume)
+    writer = DatasetWriter.open(out, sim.dataset_content(seed), resume=resume)
     try:
         from tqdm import tqdm
 
