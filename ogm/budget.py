@@ -9,10 +9,13 @@ command line compares it with a bound before it starts (``gwogm map --max-memory
   alive at once, each as the float32 block read plus ``BLOCK_ARRAYS`` float64 arrays of
   its size (band-passed signal, envelope, zero-phase signal, matched-filter output,
   normalised envelope, a temporary).
-- The grid is the largest extent the map can have (:func:`ogm.mapping.map_extent` with
-  the poses grown by ``z_max``; :func:`ogm.mapping.grid_for` grows them by the farthest
-  echo, never more), with ``GRID_ARRAYS`` float64 arrays of its cells (log-odds,
-  evidence, shadow and per-arrangement work).
+- The grid is the largest extent the map can have (:func:`ogm.mapping.map_extent`
+  without echoes: the believed generator positions grown by ``z_max``, then by
+  ``margin``; the grid of :func:`ogm.mapping.grid_for` holds the generator positions and
+  the echoes' on-axis points, each less than ``z_max`` from its generator, plus
+  ``margin``, so it is never larger), with ``GRID_ARRAYS`` float64 arrays of its cells
+  (log-odds, evidence, shadow and per-arrangement work). Before any echo exists this is
+  all that bounds the grid: for the built-in plates, about 8 times the real one.
 - The wall fit (:func:`ogm.walls.fit_memory`) runs after the cones, beside the float32
   log-odds; the larger of the two phases counts.
 """
@@ -36,7 +39,9 @@ GRID_ARRAYS = 6
 
 
 def _grid(ds: Dataset, params: MappingParams) -> tuple[float, float, float]:
-    """Cells, width and height (m) of the largest grid the map can have."""
+    """Cells, width and height (m) of the largest grid the map can have (one more cell
+    each way than the box: :func:`ogm.mapping.grid_for` snaps its origin down by less
+    than a cell)."""
     from .mapping import map_extent
 
     x0, y0, x1, y1 = map_extent(ds, params, grow=params.z_max)

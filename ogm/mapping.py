@@ -83,50 +83,60 @@ def cones_of(ds: Dataset, echoes: EchoTable, params: MappingParams) -> Cones:
     return Cones(x=x, y=y, theta=th, ranges=ranges)
 
 
-def _outline_bbox(ds: Dataset) -> tuple[float, float, float, float] | None:
-    outline = ds.scenario_section("plate").get("outline")
-    if not outline:
-        return None
-    pts = np.asarray(outline, dtype=np.float64)
-    return (pts[:, 0].min(), pts[:, 1].min(), pts[:, 0].max(), pts[:, 1].max())
+def _generator_positions(ds: Dataset) -> tuple[np.ndarray, np.ndarray]:
+    """World (x, y) m of the generator at every believed pose and arrangement, (P*A,)."""
+    apex = sensor_to_world(ds.pose, ds.arrangement, ds.generator_offset)  # (P, A, 2)
+    return apex[..., 0].reshape(-1), apex[..., 1].reshape(-1)
+
+
+def _echo_points(echoes: EchoTable, params: MappingParams) -> tuple[np.ndarray, np.ndarray]:
+    """World (x, y) m of each echo's on-axis point, ``(x + z cos theta, y + z sin theta)``
+    from its generator position ``(x, y)`` along its beam direction ``theta`` at its range
+    ``z``, over the echoes with ``z < z_max`` (the ones that are mapped)."""
+    keep = echoes.range < params.z_max
+    z, th = echoes.range[keep], echoes.theta[keep]
+    return echoes.x[keep] + z * np.cos(th), echoes.y[keep] + z * np.sin(th)
 
 
 def map_extent(
-    ds: Dataset, params: MappingParams, *, grow: float
+    ds: Dataset,
+    params: MappingParams,
+    *,
+    echoes: EchoTable | None = None,
+    grow: float = 0.0,
 ) -> tuple[float, float, float, float]:
     """(x0, y0, x1, y1) m of a map before its origin is snapped to the cells.
 
-    ``params.extent`` when given; else the plate outline's bounding box from the
-    dataset's ``scenario_toml`` (simulated data) plus ``margin``; else the poses'
-    bounding box grown by ``grow`` m plus ``margin``. :func:`grid_for` grows by the
-    farthest echo; :func:`ogm.budget.map_memory` by ``z_max``, the largest it can be.
+    ``params.extent`` when given; else the smallest box holding every believed generator
+    position (all poses and arrangements) and every on-axis point of ``echoes``
+    (:func:`_echo_points`), grown by ``grow`` m, then by ``margin``. Nothing but the
+    believed poses, the sensor offsets and the echoes enters: no truth, no plate outline.
+    :func:`grid_for` gives the echoes and no ``grow``; :func:`ogm.budget.map_memory`,
+    before any echo exists, no echoes and ``grow = z_max``, which bounds the grid of
+    :func:`grid_for` (an on-axis point lies less than ``z_max`` from its generator).
     """
     if params.extent is not None:
         x0, y0, x1, y1 = params.extent
         return x0, y0, x1, y1
-    bb = _outline_bbox(ds)
-    if bb is None:
-        bb = (
-            ds.pose[:, 0].min() - grow,
-            ds.pose[:, 1].min() - grow,
-            ds.pose[:, 0].max() + grow,
-            ds.pose[:, 1].max() + grow,
-        )
-    m = params.margin
-    return bb[0] - m, bb[1] - m, bb[2] + m, bb[3] + m
+    x, y = _generator_positions(ds)
+    if echoes is not None:
+        ex, ey = _echo_points(echoes, params)
+        x, y = np.concatenate([x, ex]), np.concatenate([y, ey])
+    g = grow + params.margin
+    return (float(x.min()) - g, float(y.min()) - g, float(x.max()) + g, float(y.max()) + g)
 
 
 def grid_for(ds: Dataset, echoes: EchoTable, params: MappingParams) -> GridSpec:
     """The grid of a map.
 
-    ``params.extent`` when given; else the plate outline's bounding box from the
-    dataset's ``scenario_toml`` (simulated data) plus ``margin``; else the poses'
-    bounding box grown by ``min(z_max, farthest echo + alpha)`` plus ``margin``, which
-    holds every occupied cell (cones without an echo are clipped to it).
+    ``params.extent`` when given; else :func:`map_extent` of the believed generator
+    positions and the echoes' on-axis points plus ``margin``, its origin snapped down to a
+    multiple of ``resolution``. The on-axis point of each echo is in the grid; the ends of
+    a wide arc and free sweeps (of cones without an echo, up to ``no_echo_range``) that
+    leave it are clipped.
     """
     res = params.resolution
-    far = float(np.max(echoes.range[echoes.range < params.z_max], initial=0.0))
-    x0, y0, x1, y1 = map_extent(ds, params, grow=min(params.z_max, far + params.alpha))
+    x0, y0, x1, y1 = map_extent(ds, params, echoes=echoes)
     if params.extent is None:
         # snap the origin to the resolution so maps of one plate share cell boundaries
         x0, y0 = math.floor(x0 / res) * res, math.floor(y0 / res) * res
