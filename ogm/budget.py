@@ -15,7 +15,7 @@ command line compares it with a bound before it starts (``gwogm map --max-memory
   the echoes' on-axis points, each less than ``z_max`` from its generator, plus
   ``margin``, so it is never larger), with ``GRID_ARRAYS`` float64 arrays of its cells
   (log-odds, evidence, shadow and per-arrangement work). Before any echo exists this is
-  all that bounds the grid: for the built-in plates, about 8 times the real one.
+  all that bounds the grid: 3.4 to 5.8 times the real one on the built-in plates (seed 0).
 - The wall fit (:func:`ogm.walls.fit_memory`) runs after the cones, beside the float32
   log-odds; the larger of the two phases counts.
 """
