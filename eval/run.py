@@ -45,6 +45,7 @@ def run(
     progress: bool = True,
     plots: bool = True,
     report: bool = True,
+    model: str | None = None,
 ) -> RunResult:
     """Simulate ``scenario`` (id or TOML path, with dotted ``overrides``), map, score,
     and write plots and a report into ``outdir``.
@@ -58,6 +59,7 @@ def run(
     workers : simulation processes (None = all cores); results do not depend on it
     progress : show the simulator's progress bar
     plots, report : write the PNGs and ``report.md``
+    model : the mapper's inverse sensor model, "wall" (default) or "cone" (the paper's)
     """
     import gwsim
     import ogm
@@ -70,7 +72,9 @@ def run(
     files["data"].unlink(missing_ok=True)
     gwsim.simulate_dataset(s, files["data"], seed=seed, workers=workers, progress=progress)
     files["map_png"] = out / "map.png"
-    omap = ogm.map_file(files["data"], files["map"], png=files["map_png"] if plots else None)
+    omap = ogm.map_file(
+        files["data"], files["map"], png=files["map_png"] if plots else None, model=model
+    )
     if not plots:
         files.pop("map_png")
     from ogm.wall_files import write_walls_geojson

@@ -9,7 +9,8 @@ Layout (docs/design.md, "Map file"):
   float64 m (world position of the lower-left corner of cell (0, 0)) and
   ``resolution`` float64 m;
 - group ``echoes``: one 1-D dataset per column of :data:`ECHO_DTYPES`, all of one
-  length;
+  length, and optionally ``label`` (:data:`ECHO_OPTIONAL_DTYPES`; maps written before it
+  have none);
 - group ``walls`` (optional; maps written before it have none): one 1-D dataset per
   column of :data:`WALL_DTYPES` (``x0, y0, x1, y1`` m, ``support`` cells, ``residual``
   m), one row per wall segment.
@@ -34,6 +35,7 @@ __all__ = [
     "MAP_FORMAT",
     "MAP_FORMAT_VERSION",
     "ECHO_DTYPES",
+    "ECHO_OPTIONAL_DTYPES",
     "WALL_DTYPES",
     "PARAM_PREFIX",
     "MapContent",
@@ -59,6 +61,10 @@ ECHO_DTYPES: dict[str, Any] = {
     "y": np.float64,
     "theta": np.float64,
 }
+
+#: Optional columns of the echo table: ``label``, the echo's class (docs/mapping.md,
+#: "Echo labels"; -1 = not classified).
+ECHO_OPTIONAL_DTYPES: dict[str, Any] = {"label": np.int8}
 
 #: Columns of the wall table, in file order, with their dtypes (docs/mapping.md).
 WALL_DTYPES: dict[str, Any] = {
@@ -165,7 +171,8 @@ def _log_odds(f: Any, p: str) -> tuple[np.ndarray, tuple[float, float], float]:
 
 
 def _echoes(f: Any, p: str) -> dict[str, np.ndarray]:
-    return _table(f, p, "echoes", ECHO_DTYPES, "echo")
+    present = {k: v for k, v in ECHO_OPTIONAL_DTYPES.items() if k in f.get("echoes", {})}
+    return _table(f, p, "echoes", {**ECHO_DTYPES, **present}, "echo")
 
 
 def _table(f: Any, p: str, group: str, dtypes: dict[str, Any], what: str) -> dict[str, np.ndarray]:

@@ -44,6 +44,7 @@ def _map(args: argparse.Namespace) -> int:
             shadowing=False if args.no_shadowing else None,
             resolve_overlaps=False if args.no_resolve else None,
             extent=args.extent,
+            model=args.model,
         )
         check_memory(map_memory(ds, params), args.max_memory, f"mapping {dataset}")
         m = ogm.build_map(ds, params)
@@ -129,5 +130,6 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="do not split merged echo pairs (ogm.matched); time each envelope peak as it is",
     )
+    options.add_model_option(p)
     add_max_memory_option(p)
     p.set_defaults(func=_map)

@@ -190,3 +190,16 @@ def clamp_workers(requested: int | None, tasks: int, what: str = "--workers") ->
     n = max(1, tasks)
     warnings.warn(f"{what} {requested}: only {tasks} task(s) to run; using {n}", stacklevel=2)
     return n
+
+
+def add_model_option(p: argparse.ArgumentParser) -> None:
+    """``--model wall|cone``: the mapper's inverse sensor model (docs/mapping.md)."""
+    from ogm.params import MODELS
+
+    p.add_argument(
+        "--model",
+        choices=MODELS,
+        default=None,
+        help="inverse sensor model: wall (default; specular walls from tangent lines) or "
+        "cone (the paper's Algorithm 2, for comparison); docs/mapping.md",
+    )

@@ -38,6 +38,7 @@ def _run(args: argparse.Namespace) -> int:
         overrides=overrides,
         workers=workers,
         progress=not args.quiet,
+        model=args.model,
     )
     print(headline(res.scores))
     print(f"wrote {res.files['report']}")
@@ -81,6 +82,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help=f"simulation processes, 1..{options.MAX_WORKERS} (at most one per pose)",
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    options.add_model_option(p)
     add_max_memory_option(p)
     add_set_option(p)
     p.set_defaults(func=_run)

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from gwcore.frames import beam_angles, sensor_to_world, wrap_angle
-from gwcore.map_file import ECHO_DTYPES
+from gwcore.map_file import ECHO_DTYPES, ECHO_OPTIONAL_DTYPES
 
 from .dataset import Dataset
 from .errors import MappingInputError
@@ -77,6 +77,8 @@ class EchoTable:
     theta : float64
         rad, beam world direction of the echo: heading + arrangement (+ pi backward),
         wrapped to (-pi, pi].
+    label : int8
+        The echo's class (:mod:`ogm.echo_labels`); -1 = not classified (as extracted).
     """
 
     pose: np.ndarray
@@ -90,6 +92,11 @@ class EchoTable:
     x: np.ndarray
     y: np.ndarray
     theta: np.ndarray
+    label: np.ndarray = None  # type: ignore[assignment]  # filled by __post_init__
+
+    def __post_init__(self) -> None:
+        if self.label is None:
+            object.__setattr__(self, "label", np.full(self.range.size, -1, dtype=np.int8))
 
     def __len__(self) -> int:
         return int(self.range.size)
@@ -105,6 +112,9 @@ class EchoTable:
         if missing:
             raise MappingInputError(f"echo table lacks columns {missing}")
         arrs = {c: np.asarray(cols[c], dtype=ECHO_DTYPES[c]) for c in ECHO_COLUMNS}
+        for c, dt in ECHO_OPTIONAL_DTYPES.items():
+            if c in cols:
+                arrs[c] = np.asarray(cols[c], dtype=dt)
         n = {a.shape for a in arrs.values()}
         if len(n) != 1 or len(next(iter(n))) != 1:
             raise MappingInputError(f"echo table columns differ in shape: {sorted(n)}")
@@ -362,6 +372,9 @@ class _Setup:
         Detection threshold on the normalised envelope (1 = the reference level).
     per_direction : int
         Most echoes kept per (pose, arrangement, direction).
+    two_sided : bool
+        Read a peak both receivers hear at once as one echo on each side
+        (:func:`_two_sided`).
     """
 
     receivers: tuple[int, int]
@@ -378,6 +391,7 @@ class _Setup:
     template: Template | None
     threshold: float
     per_direction: int
+    two_sided: bool = False
 
 
 def _receiver_pair(ds: Dataset) -> tuple[tuple[int, int], np.ndarray]:
@@ -447,6 +461,7 @@ def _setup(ds: Dataset, p: MappingParams) -> _Setup:
         template=tpl,
         threshold=p.threshold,
         per_direction=p.echoes_per_direction,
+        two_sided=bool(p.two_sided),
     )
 
 
@@ -644,9 +659,12 @@ def _beam_rows(ds: Dataset, s: _Setup, beam: _Beam) -> list[_Row]:
     receivers, split merged pairs, pair the receivers into a direction and a range."""
     levels = _levels(ds, s, beam)
     (ta, aa), (tb, ab) = _peaks(s, beam, levels)
+    ta0, tb0 = ta, tb
     if s.template is not None:
         (ta, aa), (tb, ab) = _first_arrivals(s, beam, ((ta, aa), (tb, ab)))
-    found = _pair(ta, aa, tb, ab, s.c, s.r1, s.r2, s.dmax, 0.5 / s.fs)
+    split = (~np.isin(ta, ta0), ~np.isin(tb, tb0))
+    found = _pair(ta, aa, tb, ab, s.c, s.r1, s.r2, s.dmax, 0.5 / s.fs,
+                  two_sided=s.two_sided, split=split)  # fmt: skip
     return _rows(s, beam, found, levels)
 
 
@@ -715,12 +733,17 @@ def _pair(
     r2: tuple[float, float],
     dmax: float,
     dmin: float,
+    *,
+    two_sided: bool = False,
+    split: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> list[tuple[int, float, float, float, float, int]]:
     """Pair R1 peaks (ta, aa) with R2 peaks (tb, ab).
 
     Candidates: ``dmin <= |t2 - t1| <= dmax``. Score: how far the later time is from
     the one a perpendicular reflector at the range given by the earlier time would
-    produce. Greedy, lowest score first, each peak used once.
+    produce. Greedy, lowest score first, each peak used once. With ``two_sided``, the
+    peaks left over are then paired by :func:`_two_sided` (``split``: which peaks of R1
+    and R2 are the first arrival of a split pair, :func:`_first_arrivals`).
     Returns (direction, range, t1, t2, amplitude at first receiver, first receiver 0|1).
     """
     cands = []
@@ -751,4 +774,69 @@ def _pair(
         used_b.add(j)
         amp, first = (float(aa[i]), 0) if d > 0 else (float(ab[j]), 1)
         out.append((d, z, float(ta[i]), float(tb[j]), amp, first))
+    if two_sided:
+        if split is None:
+            split = (np.zeros(ta.size, dtype=bool), np.zeros(tb.size, dtype=bool))
+        out.extend(_two_sided(ta, aa, tb, ab, c, r1, r2, used_a, used_b, out, split))
+    return out
+
+
+def _two_sided(
+    ta: np.ndarray,
+    aa: np.ndarray,
+    tb: np.ndarray,
+    ab: np.ndarray,
+    c: float,
+    r1: tuple[float, float],
+    r2: tuple[float, float],
+    used_a: set[int],
+    used_b: set[int],
+    paired: list[tuple[int, float, float, float, float, int]],
+    split: tuple[np.ndarray, np.ndarray],
+) -> list[tuple[int, float, float, float, float, int]]:
+    """Peaks of R1 and R2 left unpaired that arrive together (``|t2 - t1|`` below a
+    quarter of ``|x_R1 - x_R2| / c``): one echo on each side at the same range.
+
+    One reflector inside the beam (``|angle| <= beta < 90 deg``) reaches the nearer
+    receiver at least ``|x_R1 - x_R2| cos(beta) / c`` earlier (15 us for receivers
+    5 cm apart), so simultaneous peaks are the sum of a forward and a backward echo of
+    equal range (a robot midway between two parallel edges), whose mixtures at R1 and
+    R2 are mirror images. Unsplit, each receiver's peak is the mixture's, and the
+    range follows from the mean time with the receivers' mid-point offset (their x
+    offsets average out); split on both receivers (:func:`_first_arrivals` kept the
+    first arrival of each), R1's peak is the forward echo and R2's the backward one,
+    each ranged with its own receiver's offset. Peaks within twice
+    the receivers' delay of a ``paired`` echo are left alone: there the two-echo fit
+    has already split the mixture into its sides (what is left is one of its
+    components, not the mixture). Returns rows as :func:`_pair` (each peak used once;
+    ``used_a``/``used_b`` are updated)."""
+    sym = 0.25 * abs(r1[0] - r2[0]) / c
+    near = 2.0 * abs(r1[0] - r2[0]) / c
+    taken = np.array([t for row in paired for t in (row[2], row[3])], dtype=np.float64)
+    xm, ym = 0.5 * (r1[0] + r2[0]), 0.5 * (r1[1] + r2[1])
+    out = []
+    cands = sorted(
+        (abs(tb[j] - ta[i]), i, j)
+        for i in range(ta.size)
+        if i not in used_a
+        for j in range(tb.size)
+        if j not in used_b
+        and abs(tb[j] - ta[i]) < sym
+        and not np.any(np.abs(taken - 0.5 * (ta[i] + tb[j])) < near)
+    )
+    for _, i, j in cands:
+        if i in used_a or j in used_b:
+            continue
+        used_a.add(i)
+        used_b.add(j)
+        tm = 0.5 * (float(ta[i]) + float(tb[j]))
+        both_split = bool(split[0][i] and split[1][j])
+        for d, amp, first in ((1, float(aa[i]), 0), (-1, float(ab[j]), 1)):
+            if both_split:
+                t_own, (x_own, y_own) = (float(ta[i]), r1) if d > 0 else (float(tb[j]), r2)
+                z = _range(t_own, c, x_own, y_own, d)
+            else:
+                z = _range(tm, c, xm, ym, d)
+            if not math.isnan(z) and z > 0:
+                out.append((d, z, float(ta[i]), float(tb[j]), amp, first))
     return out

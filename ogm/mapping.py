@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -17,7 +19,10 @@ from .errors import MappingInputError
 from .grid import GridSpec
 from .mapfile import OccupancyMap, write_map
 from .params import MappingParams
-from .walls import fit_walls
+from .walls import Walls, fit_walls
+
+if TYPE_CHECKING:
+    from .wall_model import Beams, Wall
 
 __all__ = [
     "Cones",
@@ -245,8 +250,12 @@ def apply_cones_to_grid(
     params: MappingParams,
     *,
     evidence: np.ndarray | None = None,
+    occupied: bool = True,
 ) -> int:
     """Run the compiled kernel over ``cones`` (in place); returns the cell updates.
+
+    ``occupied=False`` applies the free sweeps alone (the occupied bands add 0): the
+    free pass of the wall model, whose occupied cells are its walls.
 
     With ``params.shadowing`` (the default) the free region of each cone stops at the
     first cell of ``evidence`` >= ``params.shadow_evidence`` along each ray (less
@@ -277,6 +286,8 @@ def apply_cones_to_grid(
         evidence = np.ascontiguousarray(evidence, dtype=np.float32)
         reflectors = reflector_cells(evidence, params.shadow_evidence)
     frame, model = _frame(grid), _model(params)
+    if not occupied:
+        model = model._replace(l_occ=0.0)
     total = 0
     for a in range(0, n, step):
         b = min(n, a + step)
@@ -299,6 +310,10 @@ def build_map(
 ) -> OccupancyMap:
     """Extract echoes (unless given) and build the log-odds map of a dataset.
 
+    ``params.model`` picks the inverse sensor model: "wall" (default,
+    :mod:`ogm.wall_model`) or "cone" (the paper's Algorithm 2, as before the wall model).
+    Both label the echoes (:mod:`ogm.echo_labels`, the wall model's classification).
+
     Parameters
     ----------
     ds : Dataset
@@ -311,12 +326,23 @@ def build_map(
     -------
     OccupancyMap
     """
+    from .wall_model import extract_walls
+
     p = (params or MappingParams.from_dataset(ds)).resolved(ds)
     table = echoes if echoes is not None else extract_echoes(ds, p)
-    grid = grid_for(ds, table, p)
     cones = cones_of(ds, table, p)
-    log_odds = grid.zeros(p.l0)
-    n = apply_cones_to_grid(log_odds, grid, cones, p)
+    found = extract_walls(table, _beams(cones), p, z_ref=_reference_distance(ds))
+    table = dataclasses.replace(table, label=found.labels)
+    if p.model == "cone":
+        grid = grid_for(ds, table, p)
+        log_odds = grid.zeros(p.l0)
+        n = apply_cones_to_grid(log_odds, grid, cones, p)
+        walls = fit_walls(log_odds, grid)
+    else:
+        grid = _wall_grid(ds, found.segments, found.points, p)
+        log_odds, n = _wall_log_odds(grid, cones, found.segments, found.walls, p)
+        walls = Walls.from_segments(found.segments, [w.support.size for w in found.walls],
+                                    [w.residual for w in found.walls])  # fmt: skip
     attrs = p.as_attrs()
     attrs["cell_updates"] = n
     return OccupancyMap(
@@ -326,8 +352,54 @@ def build_map(
         params=attrs,
         source_dataset=os.path.abspath(ds.path),
         source_sha256=sha256_of(ds.path),
-        walls=fit_walls(log_odds, grid),
+        walls=walls,
     )
+
+
+def _reference_distance(ds: Dataset) -> float:
+    """m, distance of the reference echo's edge (the amplitude unit, docs/design.md)."""
+    return float(ds.attrs.get("reference_distance", 1.0))
+
+
+def _beams(cones: Cones) -> Beams:
+    from .wall_model import Beams
+
+    return Beams(x=cones.x, y=cones.y, theta=cones.theta, ranges=cones.ranges)
+
+
+def _wall_grid(
+    ds: Dataset, segments: np.ndarray, points: np.ndarray, params: MappingParams
+) -> GridSpec:
+    """The wall model's grid: ``params.extent``, else the box of the believed generator
+    positions, the walls' ends and the point reflectors plus ``margin``, origin snapped
+    to the resolution (what the map shows; free sweeps beyond it are clipped)."""
+    res = params.resolution
+    if params.extent is not None:
+        return GridSpec.covering(*params.extent, res)
+    gx, gy = _generator_positions(ds)
+    xs = np.concatenate([gx, segments[:, 0], segments[:, 2], points[:, 0]])
+    ys = np.concatenate([gy, segments[:, 1], segments[:, 3], points[:, 1]])
+    m = params.margin
+    x0 = math.floor((float(xs.min()) - m) / res) * res
+    y0 = math.floor((float(ys.min()) - m) / res) * res
+    return GridSpec.covering(x0, y0, float(xs.max()) + m, float(ys.max()) + m, res)
+
+
+def _wall_log_odds(
+    grid: GridSpec, cones: Cones, segments: np.ndarray, walls: list[Wall], params: MappingParams
+) -> tuple[np.ndarray, int]:
+    """The wall model's grid: the free sweeps of every cone, shadowed by the walls
+    (:func:`apply_cones_to_grid` without occupied bands), plus the walls' occupied
+    bands (:func:`ogm.wall_model.paint_walls`), clamped. Returns (log-odds, updates)."""
+    from .wall_model import paint_walls
+
+    support = np.asarray([w.support.size for w in walls], dtype=np.int64)
+    occ = paint_walls(grid.shape, grid.origin, grid.resolution, segments, support, params)
+    evidence = np.where(occ > 0, np.float32(params.shadow_evidence), np.float32(0))
+    log_odds = grid.zeros(params.l0)
+    n = apply_cones_to_grid(log_odds, grid, cones, params, evidence=evidence, occupied=False)
+    np.clip(log_odds + occ, params.clamp_min, params.clamp_max, out=log_odds)
+    return log_odds, n + int(np.count_nonzero(occ))
 
 
 def map_file(
@@ -337,8 +409,10 @@ def map_file(
     params: MappingParams | None = None,
     png: str | os.PathLike[str] | None = None,
     ros_prefix: str | os.PathLike[str] | None = None,
+    model: str | None = None,
 ) -> OccupancyMap:
     """Read a dataset, build its map and write ``map_path`` (and a PNG, a ROS map).
+    ``model``: the inverse sensor model when ``params`` is not given (default "wall").
 
     Nothing of the dataset's ``truth`` is read: the PNG shows the map alone (``gwogm
     score --plots`` draws it against the true geometry)."""
@@ -346,7 +420,7 @@ def map_file(
     from .rosmap import write_ros_map
 
     ds = read_dataset(dataset_path)
-    m = build_map(ds, params)
+    m = build_map(ds, params or MappingParams.from_dataset(ds, model=model))
     write_map(m, map_path)
     if png is not None:
         write_png(m, png)

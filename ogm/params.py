@@ -27,6 +27,7 @@ __all__ = [
     "OCTOMAP_CLAMP_MIN",
     "OCTOMAP_CLAMP_MAX",
     "MAX_ECHOES_PER_DIRECTION",
+    "MODELS",
     "check_parameter_types",
 ]
 
@@ -36,6 +37,8 @@ OCTOMAP_CLAMP_MIN = -2.0
 OCTOMAP_CLAMP_MAX = 3.5
 
 _NORMALISE = ("auto", "reference", "direct", "value")
+#: The inverse sensor models of :func:`ogm.build_map` (docs/mapping.md).
+MODELS = ("wall", "cone")
 #: Largest ``echoes_per_direction``: the echo arrays hold this many ranges per cone
 #: (the paper keeps up to two, section 3.2).
 MAX_ECHOES_PER_DIRECTION = 64
@@ -153,6 +156,37 @@ class MappingParams:
         (x0, y0, x1, y1) m of the grid; None = automatic.
     margin : float
         m, margin added around an automatic extent.
+    model : {"wall", "cone"}
+        Inverse sensor model: "wall" (default), the specular-wall model of
+        :mod:`ogm.wall_model`; "cone", the paper's Algorithm 2 (corrected, with
+        shadowing), exactly as before the wall model, for comparison.
+    two_sided : bool or None
+        Read a peak that both receivers hear at the same time (within a quarter of the
+        receivers' x spacing / c_g) as two echoes, one on each side at the same range
+        (a single reflector in the beam gives at least ``spacing cos(beta) / c_g``);
+        None = True for the wall model, False for the cone (its echoes as before).
+    multiple_tolerance : float
+        m, range tolerance of a predicted multiple (``ogm.echo_labels``), per bounce
+        ``sqrt(n)``.
+    wall_angle_step, wall_range_step : float
+        rad, m: cells of the tangent-line accumulator (0.5 deg, 2 mm).
+    wall_tolerance : float
+        m, largest tangent residual of an echo on a wall (4 mm ~ 2.5 sigma of the
+        paper's 1.7 mm range accuracy, section 4.2).
+    wall_min_support : int
+        Fewest echoes of a wall (or of a point reflector).
+    wall_min_ratio : float
+        Fewest echoes of a wall over the beams that should hear it (forward check).
+    wall_opaque_amplitude : float
+        Range-compensated amplitude (re the reference edge) above which a wall is
+        opaque (a free edge: stops the beam); weaker ones (welds) pass it.
+    wall_extension : float
+        m, largest extension of an open wall end beyond its last specular point (the
+        beam footprint, at most this).
+    wall_corner_reach : float
+        m, how far an open wall end is carried to meet another wall (a corner).
+    wall_band : float
+        m, width of a wall's occupied band in the grid.
     """
 
     band_low: float = 50e3
@@ -182,6 +216,18 @@ class MappingParams:
     resolution: float = 0.001
     extent: tuple[float, float, float, float] | None = None
     margin: float = 0.05
+    model: str = "wall"
+    two_sided: bool | None = None
+    multiple_tolerance: float = 0.005
+    wall_angle_step: float = math.radians(0.5)
+    wall_range_step: float = 0.002
+    wall_tolerance: float = 0.004
+    wall_min_support: int = 5
+    wall_min_ratio: float = 0.5
+    wall_opaque_amplitude: float = 0.3
+    wall_extension: float = 0.05
+    wall_corner_reach: float = 0.3
+    wall_band: float = 0.003
 
     def __post_init__(self) -> None:
         def bad(name: str, why: str) -> MappingInputError:
@@ -194,6 +240,17 @@ class MappingParams:
             raise bad("filter_order", "must be at least 1")
         if not 1 <= self.echoes_per_direction <= MAX_ECHOES_PER_DIRECTION:
             raise bad("echoes_per_direction", f"must be in [1, {MAX_ECHOES_PER_DIRECTION}]")
+        if self.model not in MODELS:
+            raise bad("model", f"must be one of {MODELS}")
+        for name in ("multiple_tolerance", "wall_angle_step", "wall_range_step",
+                     "wall_tolerance", "wall_extension", "wall_band"):  # fmt: skip
+            if not getattr(self, name) > 0:
+                raise bad(name, "must be positive")
+        for name in ("wall_min_ratio", "wall_opaque_amplitude", "wall_corner_reach"):
+            if getattr(self, name) < 0:
+                raise bad(name, "must not be negative")
+        if self.wall_min_support < 2:
+            raise bad("wall_min_support", "must be at least 2")
         if self.normalise_to not in _NORMALISE:
             raise bad("normalise_to", f"must be one of {_NORMALISE}")
         if self.normalise_to == "value" and (self.reference_value or 0.0) <= 0.0:
@@ -244,10 +301,12 @@ class MappingParams:
         if sep is None:
             sep = 0.5 * ds.excitation.size / ds.sample_rate
         sigma = self.sigma if self.sigma is not None else beta / 2.0
+        two = self.two_sided if self.two_sided is not None else self.model == "wall"
         try:
             return dataclasses.replace(
-                self, beta=beta, group_velocity=c, dead_zone=dz, min_separation=sep, sigma=sigma
-            )
+                self, beta=beta, group_velocity=c, dead_zone=dz, min_separation=sep,
+                sigma=sigma, two_sided=two,
+            )  # fmt: skip
         except MappingInputError as e:
             raise MappingInputError(f"{ds.path}: {e}") from None
 

@@ -79,8 +79,9 @@ class WallFit:
 
 @dataclass(frozen=True)
 class Walls:
-    """Wall segments, one row each (m): ``x0, y0, x1, y1``; ``support`` (cells);
-    ``residual`` (RMS distance of the supporting cells, m)."""
+    """Wall segments, one row each (m): ``x0, y0, x1, y1``; ``support`` (cells fitted,
+    or, from the wall model, echoes); ``residual`` (RMS distance of the supporting cells,
+    or the echoes' RMS tangent residual, m)."""
 
     x0: NDArray[np.float64]
     y0: NDArray[np.float64]
@@ -105,6 +106,18 @@ class Walls:
     def from_columns(cls, cols: dict[str, NDArray[np.generic]]) -> Walls:
         """From :meth:`columns` (as read from a map file)."""
         return cls(**{k: np.asarray(cols[k], dtype=dt) for k, dt in WALL_DTYPES.items()})
+
+    @classmethod
+    def from_segments(
+        cls, segments: NDArray[np.float64], support: list[int], residual: list[float]
+    ) -> Walls:
+        """From (n, 4) segments ``x0, y0, x1, y1`` (m) and each one's support and residual."""
+        seg = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+        return cls(
+            x0=seg[:, 0].copy(), y0=seg[:, 1].copy(), x1=seg[:, 2].copy(), y1=seg[:, 3].copy(),
+            support=np.asarray(support, dtype=np.int32),
+            residual=np.asarray(residual, dtype=np.float64),
+        )  # fmt: skip
 
     @classmethod
     def empty(cls) -> Walls:

@@ -91,7 +91,7 @@ CASES: list[tuple[str, Callable[[h5py.File], None], str]] = [
 def made(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     d = tmp_path_factory.mktemp("map")
     ds = synth.write_dataset(d / "d.h5", POSES)
-    ogm.map_file(ds, d / "m.h5")
+    ogm.map_file(ds, d / "m.h5", model="cone")  # few poses: the cone map has walls
     return ds, d / "m.h5"
 
 

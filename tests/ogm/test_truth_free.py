@@ -117,10 +117,10 @@ def _believed_box(m: ogm.OccupancyMap, ds: ogm.Dataset) -> tuple[float, float, f
 
 
 def test_automatic_extent_is_the_believed_box_plus_margin() -> None:
-    """Issue 16, item 5: the smallest box of the believed generator positions and the
-    echoes' on-axis points, grown by ``margin``, its origin snapped down to the cells."""
+    """Issue 16, item 5, cone model: the smallest box of the believed generator positions
+    and the echoes' on-axis points, grown by ``margin``, its origin snapped down."""
     ds = ogm.read_dataset(DATASET)
-    p = MappingParams.from_dataset(ds)
+    p = MappingParams.from_dataset(ds, model="cone")
     m = ogm.build_map(ds, p)
     x0, y0, x1, y1 = _believed_box(m, ds)
     res, margin = m.grid.resolution, p.margin
@@ -147,3 +147,27 @@ def test_memory_budget_grid_holds_the_map_grid() -> None:
         gx0, gy0, gx1, gy1 = m.grid.extent
         assert gx1 - gx0 <= w + p.resolution and gy1 - gy0 <= h + p.resolution
         assert m.log_odds.size <= cells
+
+
+def test_wall_model_extent_is_the_box_of_generators_and_walls() -> None:
+    """Wall model: the box of the believed generator positions and the walls' ends (and
+    point reflectors) plus ``margin``: every wall end lies inside the grid, and the grid
+    lies inside the cone model's (echo on-axis points) box."""
+    ds = ogm.read_dataset(DATASET)
+    p = MappingParams.from_dataset(ds, wall_min_support=3)  # 5 poses: walls of 3-5 echoes
+    m = ogm.build_map(ds, p)
+    assert m.walls is not None and len(m.walls) > 0
+    seg = m.walls.segments
+    c, s = np.cos(ds.pose[:, 2:3] + ds.arrangement), np.sin(ds.pose[:, 2:3] + ds.arrangement)
+    gx, gy = ds.generator_offset
+    xs = np.concatenate([(ds.pose[:, 0:1] + gx * c - gy * s).ravel(), seg[:, 0], seg[:, 2]])
+    ys = np.concatenate([(ds.pose[:, 1:2] + gx * s + gy * c).ravel(), seg[:, 1], seg[:, 3]])
+    x0, y0, x1, y1 = m.grid.extent
+    res, margin = m.grid.resolution, p.margin
+    assert x0 <= xs.min() - margin + 1e-9 and y0 <= ys.min() - margin + 1e-9
+    # points reflectors may widen it, by no more than their distance: the cone's box is
+    # wider (it holds every echo's on-axis point, ghosts included)
+    cone = ogm.build_map(ds, MappingParams.from_dataset(ds, model="cone"))
+    cx0, cy0, cx1, cy1 = cone.grid.extent
+    assert cx0 <= x0 + res and cy0 <= y0 + res and x1 <= cx1 + res and y1 <= cy1 + res
+    assert x1 >= xs.max() + margin - 1e-9 and y1 >= ys.max() + margin - 1e-9

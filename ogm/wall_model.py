@@ -1,0 +1,487 @@
+"""The specular-wall inverse sensor model (``model = "wall"``, docs/mapping.md, section 2b).
+
+An SH0 echo from a straight edge comes from the foot of the perpendicular dropped from
+the transducer: the edge is *tangent* to the echo's range circle, with its normal inside
+the beam (within ``beta`` of the beam direction). So each echo (generator ``p``, beam
+direction ``theta``, range ``z``) constrains the lines ``n(phi) . x = rho`` with
+
+    rho(phi) = n(phi) . p + z,   |phi - theta| <= beta,   n(phi) = (cos phi, sin phi),
+
+and the echoes of one wall, heard from many poses, agree on one ``(phi, rho)``. Walls
+are found where they agree, by a Hough transform over these tangent constraints, the
+sonar line extraction of J. D. Tardos, J. Neira, P. M. Newman and J. J. Leonard,
+"Robust mapping and localization in indoor environments using sonar data", IJRR 21(4),
+2002 (an echo votes for every line tangent to its arc). Walls are taken one at a time,
+strongest first (:func:`extract_walls`):
+
+1. vote every first-order candidate (:func:`ogm.echo_labels.label_multiples`) into
+   ``(phi, rho)`` cells of ``wall_angle_step`` x ``wall_range_step``, each cell
+   summed with its two rho neighbours;
+2. at the best cell, refine ``phi`` (+-1 deg, 41 steps) and ``rho`` (the mean
+   residual) over the echoes within ``wall_tolerance``; keep the most inliers, then the
+   least RMS;
+3. drop the inliers whose path to the wall crosses an opaque wall already found
+   (:data:`~ogm.echo_labels.OCCLUDED`: an SH wave does not pass a free edge);
+4. if one point explains the inliers clearly better than the line (range circles
+   through one point, least squares, RMS under ``POINT_GAIN`` times the line's, and
+   the line's above ``LINE_GOOD wall_tolerance``; a wall met head-on and a point on
+   the path's line give the same ranges, and ties go to the wall), they are a point
+   reflector (a corner, a vertex):
+   :data:`~ogm.echo_labels.POINT`, not a wall;
+5. the wall's *specular span* is that of the feet of its inliers, cut where the
+   range-compensated amplitude ``A sqrt(z / z_ref)`` falls below half its median (the
+   Kirchhoff amplitude at the end of a reflecting face is one half, -6 dB); an end that
+   is not cut is *open*: the wall goes on beyond what was seen;
+6. forward check: of the beams that should hear the wall (its foot inside the specular
+   span, normal within ``beta``, path not blocked by an opaque wall, its predicted echo
+   ``A sqrt(z_ref / z)`` at least twice the detection threshold, and fewer than
+   ``echoes_per_direction`` echoes nearer), at least ``wall_min_ratio`` must have an
+   inlier, else the line is a coincidence of unrelated echoes (:data:`UNEXPLAINED`);
+7. the wall is opaque if its compensated amplitude is at least
+   ``wall_opaque_amplitude`` (a free edge reflects all: ~1; a weld a few per cent);
+   echoes of the same beams within ``2 wall_tolerance`` are spent with it (one wall,
+   one line).
+
+Open ends are then carried to the nearest wall they meet within ``wall_corner_reach``
+(a corner), else extended by the beam's footprint on the wall, at most
+``wall_extension`` (:func:`close_corners`). The grid (:func:`wall_log_odds`) gets the
+walls as occupied bands ``wall_band`` wide, and the free sweeps of the cones of
+Algorithm 2 (the same kernel, without their occupied bands), shadowed by the walls:
+so only echoes that survived classification shield anything.
+
+Everything here reads the echoes and believed poses only. Deterministic: no random
+numbers, ties go to the first cell.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import echo_labels as lab
+from .echoes import EchoTable
+from .params import MappingParams
+
+__all__ = ["Wall", "WallSet", "Beams", "extract_walls", "close_corners", "paint_walls"]
+
+#: Half-range (rad) and steps of the refinement of a wall's normal angle.
+REFINE_HALF = math.radians(1.0)
+REFINE_STEPS = 41
+#: m, a path to a wall "crosses" another wall only more than this before its foot.
+CROSS_GUARD = 0.006
+#: Smallest angle (rad) between two walls that meet at a corner.
+CORNER_MIN_ANGLE = math.radians(20.0)
+#: m, slack on the specular side of an open end when looking for its corner.
+CORNER_SLACK = 0.01
+#: m, nearest distance at which a beam is expected to hear a wall.
+NEAREST_WALL = 0.02
+#: A point reflector must fit the echoes with at most this fraction of the line's RMS:
+#: the ranges of a wall met head-on and of a point on the path's line are the same
+#: (``|x - q|``), and ties go to the wall (plates are bounded by edges).
+POINT_GAIN = 0.5
+#: A line whose echoes fit it within this fraction of ``wall_tolerance`` (RMS; 1 mm at
+#: 4 mm, below the paper's 1.7 mm range accuracy) is a wall whatever a point does.
+LINE_GOOD = 0.25
+#: Most walls taken from one dataset.
+MAX_WALLS = 80
+#: A wall's occupied log-odds is ``l_occ`` per echo, at most this many.
+MAX_HITS = 4
+
+
+@dataclass(frozen=True)
+class Beams:
+    """Every beam of a dataset, one per (pose, arrangement, direction), as
+    :class:`ogm.mapping.Cones`: apex ``x, y`` (m), direction ``theta`` (rad) and echo
+    ranges (n, K) m ascending, ``inf``-padded."""
+
+    x: NDArray[np.float64]
+    y: NDArray[np.float64]
+    theta: NDArray[np.float64]
+    ranges: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Wall:
+    """One wall: the line ``n . x = rho``, ``n = (cos phi, sin phi)`` pointing from the
+    robot to the wall, tangent coordinate ``s = t . x`` with ``t = (-sin phi, cos phi)``.
+
+    Attributes
+    ----------
+    phi, rho : float
+        rad, m.
+    s0, s1 : float
+        m, specular span (tangent coordinates of the first and last strong foot).
+    open0, open1 : bool
+        Whether the wall may go on beyond ``s0`` / ``s1``.
+    reach0, reach1 : float
+        m, the ends' footprint extension (beyond ``s0``, ``s1``; 0 when closed).
+    support : ndarray of int
+        Rows (of the echo table) of its echoes.
+    amplitude : float
+        Median range-compensated amplitude of its echoes, re the reference.
+    residual : float
+        m, RMS tangent residual of its echoes.
+    """
+
+    phi: float
+    rho: float
+    s0: float
+    s1: float
+    open0: bool
+    open1: bool
+    reach0: float
+    reach1: float
+    support: NDArray[np.intp]
+    amplitude: float
+    residual: float
+
+    @property
+    def normal(self) -> NDArray[np.float64]:
+        return np.array([math.cos(self.phi), math.sin(self.phi)])
+
+    @property
+    def tangent(self) -> NDArray[np.float64]:
+        return np.array([-math.sin(self.phi), math.cos(self.phi)])
+
+    def point(self, s: float) -> NDArray[np.float64]:
+        """World point (m) at tangent coordinate ``s`` on the line."""
+        return self.rho * self.normal + s * self.tangent
+
+
+@dataclass(frozen=True)
+class WallSet:
+    """The result of :func:`extract_walls`: walls (strongest first), segments after
+    :func:`close_corners` ((n, 4) m: x0, y0, x1, y1), point reflectors ((m, 2) m) with
+    their echo counts, and the label of every echo (int8, :mod:`ogm.echo_labels`)."""
+
+    walls: list[Wall]
+    segments: NDArray[np.float64]
+    points: NDArray[np.float64]
+    point_support: NDArray[np.int64]
+    labels: NDArray[np.int8]
+
+
+def _angle_diff(
+    a: NDArray[np.float64] | float, b: NDArray[np.float64] | float
+) -> NDArray[np.float64]:
+    """|a - b| wrapped to [0, pi], rad."""
+    return np.abs(np.remainder(np.asarray(a) - np.asarray(b) + math.pi, 2 * math.pi) - math.pi)
+
+
+def _crosses(
+    px: NDArray[np.float64],
+    py: NDArray[np.float64],
+    fx: NDArray[np.float64],
+    fy: NDArray[np.float64],
+    a: NDArray[np.float64],
+    b: NDArray[np.float64],
+) -> NDArray[np.bool_]:
+    """Whether each path ``p -> f`` (stopped ``CROSS_GUARD`` short of ``f``) properly
+    crosses the segment ``a - b``."""
+    length = np.hypot(fx - px, fy - py)
+    k = np.maximum(length - CROSS_GUARD, 0.0) / np.maximum(length, 1e-12)
+    qx, qy = px + (fx - px) * k, py + (fy - py) * k
+
+    def orient(
+        ax: NDArray[np.float64] | float, ay: NDArray[np.float64] | float,
+        bx: NDArray[np.float64] | float, by: NDArray[np.float64] | float,
+        cx: NDArray[np.float64] | float, cy: NDArray[np.float64] | float,
+    ) -> NDArray[np.float64]:  # fmt: skip
+        return np.asarray((bx - ax) * (cy - ay) - (by - ay) * (cx - ax))
+
+    o1 = orient(px, py, qx, qy, a[0], a[1])
+    o2 = orient(px, py, qx, qy, b[0], b[1])
+    o3 = orient(a[0], a[1], b[0], b[1], px, py)
+    o4 = orient(a[0], a[1], b[0], b[1], qx, qy)
+    return np.asarray((o1 * o2 < 0) & (o3 * o4 < 0))
+
+
+def _fit_point(
+    px: NDArray[np.float64],
+    py: NDArray[np.float64],
+    z: NDArray[np.float64],
+    th: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], float]:
+    """The point ``q`` (m) whose distances best match the ranges (least squares, from
+    the mean on-axis point), and the RMS misfit (m)."""
+    from scipy.optimize import least_squares
+
+    q0 = np.array([np.mean(px + z * np.cos(th)), np.mean(py + z * np.sin(th))])
+    fit = least_squares(lambda q: np.hypot(px - q[0], py - q[1]) - z, q0)
+    return np.asarray(fit.x, dtype=np.float64), float(np.sqrt(np.mean(fit.fun**2)))
+
+
+class _Accumulator:
+    """Tangent-line votes of a set of echoes: cell ``(phi bin, rho bin)``."""
+
+    def __init__(
+        self, px: NDArray[np.float64], py: NDArray[np.float64], th: NDArray[np.float64],
+        z: NDArray[np.float64], beta: float, p: MappingParams,
+    ) -> None:  # fmt: skip
+        self.dphi, self.drho = p.wall_angle_step, p.wall_range_step
+        self.nphi = int(round(2 * math.pi / self.dphi))
+        self.rho_max = float(np.max(np.hypot(px, py) + z, initial=0.0)) + 0.01
+        self.nrho = int(2 * self.rho_max / self.drho) + 2
+        half = int(math.ceil(beta / self.dphi))
+        centre = np.round(np.remainder(th, 2 * math.pi) / self.dphi).astype(np.int64)
+        self.phi_bin = (centre[:, None] + np.arange(-half, half + 1)[None, :]) % self.nphi
+        phi = np.asarray(self.phi_bin * self.dphi, dtype=np.float64)
+        self.inside = _angle_diff(phi, th[:, None]) <= beta
+        rho = px[:, None] * np.cos(phi) + py[:, None] * np.sin(phi) + z[:, None]
+        self.rho_bin = np.round((rho + self.rho_max) / self.drho).astype(np.int64)
+
+    def best(self, alive: NDArray[np.bool_]) -> tuple[float, float, float]:
+        """(votes, phi rad, rho m) of the best cell of the live echoes' votes, each cell
+        summed with its two rho neighbours."""
+        sel = self.inside & alive[:, None]
+        flat = self.phi_bin[sel] * self.nrho + self.rho_bin[sel]
+        acc = np.bincount(flat, minlength=self.nphi * self.nrho).reshape(self.nphi, self.nrho)
+        acc = acc + np.roll(acc, 1, axis=1) + np.roll(acc, -1, axis=1)
+        b = int(np.argmax(acc))
+        ip, ir = divmod(b, self.nrho)
+        return float(acc.flat[b]), ip * self.dphi, ir * self.drho - self.rho_max
+
+
+@dataclass
+class _Echoes:
+    """The first-order candidates the walls are taken from (``rows`` into the table)."""
+
+    rows: NDArray[np.intp]
+    px: NDArray[np.float64]
+    py: NDArray[np.float64]
+    th: NDArray[np.float64]
+    z: NDArray[np.float64]
+    amp: NDArray[np.float64]  # range-compensated amplitude, re the reference
+
+    def residual(self, phi: float, rho: float) -> NDArray[np.float64]:
+        return self.px * math.cos(phi) + self.py * math.sin(phi) + self.z - rho
+
+    def in_beam(self, phi: float, beta: float) -> NDArray[np.bool_]:
+        return _angle_diff(phi, self.th) <= beta
+
+
+def _refine(
+    e: _Echoes, alive: NDArray[np.bool_], phi0: float, rho0: float, beta: float, tol: float
+) -> tuple[float, float, NDArray[np.bool_]] | None:
+    """The line near ``(phi0, rho0)`` with the most live inliers (then the least RMS),
+    and its inliers; None if no angle has two."""
+    best: tuple[tuple[int, float], float, float, NDArray[np.bool_]] | None = None
+    for phi in phi0 + np.linspace(-REFINE_HALF, REFINE_HALF, REFINE_STEPS):
+        res = e.residual(phi, rho0)
+        beam = alive & e.in_beam(phi, beta)
+        inl = beam & (np.abs(res) <= tol)
+        if inl.sum() < 2:
+            continue
+        rho = rho0 + float(np.median(res[inl]))
+        res = e.residual(phi, rho)
+        inl = beam & (np.abs(res) <= tol)
+        rho += float(res[inl].mean())
+        rms = float(np.sqrt(np.mean((res[inl] - res[inl].mean()) ** 2)))
+        score = (int(inl.sum()), -rms)
+        if best is None or score > best[0]:
+            best = (score, float(phi), rho, inl)
+    return None if best is None else (best[1], best[2], best[3])
+
+
+def _span(
+    e: _Echoes, idx: NDArray[np.intp], phi: float, rho: float, beta: float, p: MappingParams
+) -> tuple[float, float, bool, bool, float, float]:
+    """Specular span ``(s0, s1)`` of a wall's echoes, whether each end is open, and each
+    open end's footprint extension (m): the beam's footprint on the line beyond the
+    last foot, at most ``wall_extension``."""
+    t = np.array([-math.sin(phi), math.cos(phi)])
+    d = rho - (e.px[idx] * math.cos(phi) + e.py[idx] * math.sin(phi))
+    s = e.px[idx] * t[0] + e.py[idx] * t[1]
+    strong = e.amp[idx] >= 0.5 * np.median(e.amp[idx])
+    order = np.argsort(s, kind="stable")
+    ss, st = s[order], strong[order]
+    k0 = int(np.argmax(st))
+    k1 = len(st) - 1 - int(np.argmax(st[::-1]))
+    open0, open1 = k0 == 0, k1 == len(st) - 1
+    s0, s1 = float(ss[k0]), float(ss[k1])
+    off = np.remainder(e.th[idx] - phi + math.pi, 2 * math.pi) - math.pi
+    lo = np.maximum(s + d * np.tan(off - beta), s - p.wall_extension)
+    hi = np.minimum(s + d * np.tan(off + beta), s + p.wall_extension)
+    reach0 = max(0.0, s0 - float(lo.min())) if open0 else 0.0
+    reach1 = max(0.0, float(hi.max()) - s1) if open1 else 0.0
+    return s0, s1, open0, open1, reach0, reach1
+
+
+def _expected(
+    wall: tuple[float, float, float, float], beams: Beams, opaque: list[NDArray[np.float64]],
+    amplitude: float, z_ref: float, p: MappingParams,
+) -> int:  # fmt: skip
+    """How many beams should hear a wall ``(phi, rho, s0, s1)`` of compensated
+    ``amplitude``: its foot inside the span and in the beam, nearer than ``z_max``, not
+    behind an opaque wall, predicted above twice the threshold, and fewer than
+    ``echoes_per_direction`` echoes nearer than it."""
+    phi, rho, s0, s1 = wall
+    assert p.beta is not None
+    c, s = math.cos(phi), math.sin(phi)
+    dist = rho - (beams.x * c + beams.y * s)
+    foot_s = -beams.x * s + beams.y * c
+    sees = (dist > NEAREST_WALL) & (dist < p.z_max) & (_angle_diff(phi, beams.theta) <= p.beta)
+    sees &= (foot_s >= s0) & (foot_s <= s1)
+    sees &= amplitude * np.sqrt(z_ref / np.maximum(dist, 1e-3)) >= 2.0 * p.threshold
+    sees &= (beams.ranges < (dist - 0.01)[:, None]).sum(axis=1) < p.echoes_per_direction
+    fx, fy = beams.x + dist * c, beams.y + dist * s
+    for seg in opaque:
+        sees &= ~_crosses(beams.x, beams.y, fx, fy, seg[:2], seg[2:])
+    return int(sees.sum())
+
+
+def _candidates(echoes: EchoTable, labels: NDArray[np.int8], z_ref: float) -> _Echoes:
+    rows = np.flatnonzero(labels == lab.UNEXPLAINED)
+    z = echoes.range[rows]
+    return _Echoes(
+        rows=rows, px=echoes.x[rows], py=echoes.y[rows], th=echoes.theta[rows], z=z,
+        amp=echoes.amplitude[rows] * np.sqrt(z / z_ref),
+    )  # fmt: skip
+
+
+def extract_walls(echoes: EchoTable, beams: Beams, p: MappingParams, *, z_ref: float) -> WallSet:
+    """Walls and point reflectors of a dataset's echoes, and every echo's label (the
+    steps of the module docstring). ``p`` resolved (``beta`` known); ``z_ref`` m, the
+    reference echo's distance (the amplitude unit, docs/design.md)."""
+    assert p.beta is not None
+    beta, tol = p.beta, p.wall_tolerance
+    labels = lab.label_multiples(echoes, p.multiple_tolerance, p.z_max)
+    e = _candidates(echoes, labels, z_ref)
+    alive = np.ones(e.rows.size, dtype=bool)
+    acc = _Accumulator(e.px, e.py, e.th, e.z, beta, p) if e.rows.size else None
+    walls: list[Wall] = []
+    opaque: list[NDArray[np.float64]] = []
+    points: list[NDArray[np.float64]] = []
+    point_support: list[int] = []
+
+    def spend(sel: NDArray[np.intp], label: int) -> None:
+        alive[sel] = False
+        labels[e.rows[sel]] = label
+
+    while acc is not None and len(walls) < MAX_WALLS and alive.sum() >= p.wall_min_support:
+        votes, phi0, rho0 = acc.best(alive)
+        if votes < p.wall_min_support:
+            break
+        found = _refine(e, alive, phi0, rho0, beta, tol)
+        if found is None or found[2].sum() < p.wall_min_support:
+            break
+        phi, rho, inl = found
+        idx = np.flatnonzero(inl)
+        d = rho - (e.px[idx] * math.cos(phi) + e.py[idx] * math.sin(phi))
+        fx, fy = e.px[idx] + d * math.cos(phi), e.py[idx] + d * math.sin(phi)
+        hidden = np.zeros(idx.size, dtype=bool)
+        for seg in opaque:
+            hidden |= _crosses(e.px[idx], e.py[idx], fx, fy, seg[:2], seg[2:])
+        spend(idx[hidden], lab.OCCLUDED)
+        idx = idx[~hidden]
+        if idx.size < p.wall_min_support:
+            continue
+        res = e.residual(phi, rho)[idx]
+        rms_line = float(np.sqrt(np.mean(res**2)))
+        q, rms_point = _fit_point(e.px[idx], e.py[idx], e.z[idx], e.th[idx])
+        if rms_line > LINE_GOOD * tol and rms_point < POINT_GAIN * rms_line:
+            spend(idx, lab.POINT)
+            points.append(q)
+            point_support.append(int(idx.size))
+            continue
+        s0, s1, open0, open1, reach0, reach1 = _span(e, idx, phi, rho, beta, p)
+        amplitude = float(np.median(e.amp[idx]))
+        n_exp = _expected((phi, rho, s0, s1), beams, opaque, amplitude, z_ref, p)
+        if idx.size < p.wall_min_ratio * max(n_exp, 1):
+            spend(idx, lab.UNEXPLAINED)
+            continue
+        wall = Wall(
+            phi=phi, rho=rho, s0=s0, s1=s1, open0=open0, open1=open1, reach0=reach0,
+            reach1=reach1, support=e.rows[idx], amplitude=amplitude, residual=rms_line,
+        )  # fmt: skip
+        walls.append(wall)
+        spend(idx, lab.WALL)
+        if amplitude >= p.wall_opaque_amplitude:
+            opaque.append(np.concatenate([wall.point(s0 - reach0), wall.point(s1 + reach1)]))
+        near = alive & e.in_beam(phi, beta) & (np.abs(e.residual(phi, rho)) <= 2 * tol)
+        alive[near] = False  # the same wall again: spent, keeps its candidate label
+    segments = close_corners(walls, p.wall_corner_reach)
+    return WallSet(
+        walls=walls,
+        segments=segments,
+        points=np.asarray(points, dtype=np.float64).reshape(-1, 2),
+        point_support=np.asarray(point_support, dtype=np.int64),
+        labels=labels,
+    )
+
+
+def _corner(w: Wall, v: Wall, reach: float) -> float | None:
+    """Tangent coordinate on ``w`` where it meets ``v``'s line, if the walls cross at
+    ``CORNER_MIN_ANGLE`` or more and the point lies within ``reach`` of ``v``'s extended
+    span; else None."""
+    den = float(w.tangent @ v.normal)
+    if abs(den) < math.sin(CORNER_MIN_ANGLE):
+        return None
+    s = (v.rho - w.rho * float(w.normal @ v.normal)) / den
+    sv = float(w.point(s) @ v.tangent)
+    if sv < v.s0 - v.reach0 - reach or sv > v.s1 + v.reach1 + reach:
+        return None
+    return s
+
+
+def close_corners(walls: list[Wall], reach: float) -> NDArray[np.float64]:
+    """Segments (n, 4) m ``x0, y0, x1, y1`` of the walls: each open end carried to the
+    nearest other wall it meets within ``reach`` (m) beyond its span (a corner), else
+    to its footprint extension; closed ends stay at their last strong foot."""
+    out = np.empty((len(walls), 4), dtype=np.float64)
+    for i, w in enumerate(walls):
+        e0, e1 = w.s0 - w.reach0, w.s1 + w.reach1
+        best0: float | None = None
+        best1: float | None = None
+        for j, v in enumerate(walls):
+            s = None if i == j else _corner(w, v, reach)
+            if s is None:
+                continue
+            if (
+                w.open1
+                and w.s1 - CORNER_SLACK <= s <= w.s1 + reach
+                and (best1 is None or s < best1)
+            ):
+                best1 = s
+            if (
+                w.open0
+                and w.s0 - reach <= s <= w.s0 + CORNER_SLACK
+                and (best0 is None or s > best0)
+            ):
+                best0 = s
+        e0 = e0 if best0 is None else best0
+        e1 = e1 if best1 is None else best1
+        out[i, :2], out[i, 2:] = w.point(e0), w.point(e1)
+    return out
+
+
+def paint_walls(
+    shape: tuple[int, int], origin: tuple[float, float], resolution: float,
+    segments: NDArray[np.float64], support: NDArray[np.int64], p: MappingParams,
+) -> NDArray[np.float32]:  # fmt: skip
+    """Occupied log-odds (float32 grid of ``shape``): ``l_occ`` times the wall's echoes
+    (at most ``MAX_HITS``) in every cell whose centre lies within ``wall_band / 2`` of
+    a segment (the larger where walls overlap)."""
+    occ = np.zeros(shape, dtype=np.float32)
+    half, res = 0.5 * p.wall_band, resolution
+    ox, oy = origin
+    for (x0, y0, x1, y1), n in zip(segments, support, strict=True):
+        c0 = max(0, int((min(x0, x1) - half - ox) / res))
+        c1 = min(shape[1], int((max(x0, x1) + half - ox) / res) + 1)
+        r0 = max(0, int((min(y0, y1) - half - oy) / res))
+        r1 = min(shape[0], int((max(y0, y1) + half - oy) / res) + 1)
+        if c1 <= c0 or r1 <= r0:
+            continue
+        cx = ox + (np.arange(c0, c1) + 0.5) * res
+        cy = oy + (np.arange(r0, r1) + 0.5) * res
+        gx, gy = np.meshgrid(cx, cy)
+        ab = np.array([x1 - x0, y1 - y0])
+        u = np.clip(((gx - x0) * ab[0] + (gy - y0) * ab[1]) / max(float(ab @ ab), 1e-24), 0, 1)
+        dist = np.hypot(gx - (x0 + u * ab[0]), gy - (y0 + u * ab[1]))
+        value = np.float32(p.l_occ * min(int(n), MAX_HITS))
+        sub = occ[r0:r1, c0:c1]
+        np.maximum(sub, np.where(dist <= half, value, np.float32(0)), out=sub)
+    return occ

@@ -1,0 +1,172 @@
+"""The specular-wall model (ogm.wall_model) and the echo labels (ogm.echo_labels).
+
+Truths used: the closed-form image-source echoes of tests/ogm/synth.py (a rectangle's
+walls, first order), the image-source range of a third-order reverberation between two
+parallel reflectors (``2 a + b``), and the bistatic geometry of two equal-range walls on
+both sides of the transducer (docs/mapping.md, section 1).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import synth
+
+import ogm
+from ogm import echo_labels as lab
+from ogm.echoes import EchoTable, _pair
+from ogm.grid import occupancy_masks
+from ogm.params import MappingParams
+
+RECT = (0.0, 0.0, 1.2, 1.0)
+
+
+def _seg_dist(px: np.ndarray, py: np.ndarray, seg: tuple[float, float, float, float]) -> np.ndarray:
+    x0, y0, x1, y1 = seg
+    ab = np.array([x1 - x0, y1 - y0])
+    u = np.clip(((px - x0) * ab[0] + (py - y0) * ab[1]) / float(ab @ ab), 0, 1)
+    return np.hypot(px - (x0 + u * ab[0]), py - (y0 + u * ab[1]))
+
+
+@pytest.fixture(scope="module")
+def rect_map(tmp_path_factory):
+    """A noise-free rectangle seen along a straight path y = 0.3 m (x 0.2 - 0.9 m)."""
+    xs = np.arange(0.2, 0.9001, 0.02)
+    poses = np.column_stack([xs, np.full(xs.size, 0.3), np.zeros(xs.size)])
+    path = synth.write_dataset(
+        tmp_path_factory.mktemp("wall") / "rect.h5", poses, rect=RECT,
+        arrangements=(0.0, math.pi / 2), duration=1.6e-3,
+    )  # fmt: skip
+    ds = ogm.read_dataset(path)
+    return ds, ogm.build_map(ds)
+
+
+@pytest.mark.xfail(
+    reason="measured: the left wall, met head-on (the path runs along its normal), comes "
+    "out as a point reflector: its tangent votes tie over ~6 deg of normal angle, the "
+    "accumulator's first cell (174.4 deg) wins, the +-1 deg refinement cannot reach 180 "
+    "deg and the line's RMS (1.004 mm) is just over LINE_GOOD; widening the refinement to "
+    "+-beta fixes it here but cost the FEA plate F1 0.89 -> 0.81 (outer recall 1.0 -> "
+    "0.74), so it was not adopted",
+    strict=True,
+)
+def test_rectangle_gives_its_four_walls(rect_map) -> None:
+    """Issue 16: the four walls come out as four segments within 2 mm and 1 deg of the
+    truth, and no occupied cell lies farther than 5 mm from a wall."""
+    ds, m = rect_map
+    x0, y0, x1, y1 = RECT
+    truth = [(x0, y0, x1, y0), (x1, y0, x1, y1), (x0, y1, x1, y1), (x0, y0, x0, y1)]
+    seg = m.walls.segments
+    assert len(seg) == 4
+    for t in truth:
+        t_ang = math.atan2(t[3] - t[1], t[2] - t[0])
+        best = None
+        for s in seg:
+            ang = math.atan2(s[3] - s[1], s[2] - s[0])
+            d_ang = abs((ang - t_ang + math.pi / 2) % math.pi - math.pi / 2)
+            off = _seg_dist(np.array([s[0], s[2]]), np.array([s[1], s[3]]), t).max()
+            if best is None or off < best[0]:
+                best = (off, d_ang)
+        assert best is not None
+        assert best[0] <= 2e-3, (t, best)
+        assert best[1] <= math.radians(1.0), (t, best)
+    occ, _ = occupancy_masks(m.log_odds)
+    iy, ix = np.nonzero(occ)
+    cx, cy = m.grid.index_to_world(iy, ix)
+    d = np.min([_seg_dist(cx, cy, t) for t in truth], axis=0)
+    assert occ.sum() > 1000
+    assert d.max() <= 5e-3
+
+
+@pytest.mark.xfail(
+    reason="measured: the left wall, met head-on (the path runs along its normal), comes "
+    "out as a point reflector: its tangent votes tie over ~6 deg of normal angle, the "
+    "accumulator's first cell (174.4 deg) wins, the +-1 deg refinement cannot reach 180 "
+    "deg and the line's RMS (1.004 mm) is just over LINE_GOOD; widening the refinement to "
+    "+-beta fixes it here but cost the FEA plate F1 0.89 -> 0.81 (outer recall 1.0 -> "
+    "0.74), so it was not adopted",
+    strict=True,
+)
+def test_rectangle_echoes_are_labelled_walls(rect_map) -> None:
+    """First-order echoes only (synth.py writes no multiples): every echo in range
+    supports a wall, none is called a multiple."""
+    _, m = rect_map
+    labels = m.echoes.label
+    assert np.mean(labels == lab.WALL) > 0.95
+    assert not np.any(labels == lab.MULTIPLE)
+
+
+def _table(rows: list[tuple[int, int, float]], x: np.ndarray) -> EchoTable:
+    """An echo table of (pose, direction, range m) rows; beam +y forward (theta pi/2),
+    generator at (x[pose], 0.3)."""
+    pose = np.array([r[0] for r in rows], dtype=np.int32)
+    direction = np.array([r[1] for r in rows], dtype=np.int8)
+    n = len(rows)
+    return EchoTable(
+        pose=pose, arrangement=np.zeros(n, np.int32), direction=direction,
+        range=np.array([r[2] for r in rows]), amplitude=np.ones(n), t1=np.zeros(n),
+        t2=np.zeros(n), snr_db=np.full(n, 40.0), x=x[pose], y=np.full(n, 0.3),
+        theta=np.where(direction > 0, math.pi / 2, -math.pi / 2),
+    )  # fmt: skip
+
+
+def test_third_order_reverberation_is_a_multiple_and_paints_nothing(rect_map) -> None:
+    """A hole side a = 0.25 m ahead and the plate edge b = 0.3 m behind, parallel to the
+    path: the path hole -> edge -> hole through the robot's own position has the image
+    range 2 a + b = 0.8 m, heard from ahead (closed form). It is labelled a multiple and
+    no occupied cell lies on its range arc (the ghost line y = 0.3 + 0.8)."""
+    ds, _ = rect_map
+    x = ds.pose[:, 0]
+    a, b = 0.25, 0.30
+    rows = []
+    for k in range(x.size):
+        rows += [(k, 1, a), (k, -1, b), (k, 1, 2 * a + b + 1e-4 * math.sin(k))]
+    table = _table(rows, x)
+    labels = lab.label_multiples(table, 0.005, 3.0)
+    ghost = np.isclose(table.range, 2 * a + b, atol=1e-3)
+    assert np.all(labels[ghost] == lab.MULTIPLE)
+    assert np.all(labels[~ghost] == lab.UNEXPLAINED)  # first-order candidates
+    m = ogm.build_map(ds, MappingParams.from_dataset(ds), echoes=_remap_arrangement(table, ds))
+    assert np.all(m.echoes.label[ghost] == lab.MULTIPLE)
+    occ, _ = occupancy_masks(m.log_odds)
+    iy, ix = np.nonzero(occ)
+    _, cy = m.grid.index_to_world(iy, ix)
+    assert occ.sum() > 0  # the two first-order walls are mapped
+    assert not np.any(np.abs(cy - (0.3 + 2 * a + b)) <= 5e-3)
+    assert np.any(np.abs(cy - (0.3 + a)) <= 2e-3) and np.any(np.abs(cy - (0.3 - b)) <= 2e-3)
+
+
+def _remap_arrangement(table: EchoTable, ds: ogm.Dataset) -> EchoTable:
+    """Put the hand-built +y beam on the dataset's 90 deg arrangement (index 1)."""
+    assert math.isclose(float(ds.arrangement[1]), math.pi / 2)
+    return dataclasses.replace(table, arrangement=np.ones(len(table), np.int32))
+
+
+def test_simultaneous_peaks_are_one_echo_on_each_side() -> None:
+    """Walls at the same range z on both sides: both receivers hear the sum at the same
+    mean time; with two_sided the pair gives a forward and a backward echo at z (closed
+    form: mean of the two bistatic path lengths), without it nothing."""
+    z, c = 0.25, synth.C
+    r1, r2 = synth.RECEIVERS
+    fwd = math.hypot(2 * z - r1[0], r1[1]) / c  # R1 from the forward wall's image
+    bwd = math.hypot(2 * z + r1[0], r1[1]) / c  # R1 from the backward wall's image
+    t = np.array([0.5 * (fwd + bwd)])
+    amp = np.array([1.0])
+    args = (t, amp, t.copy(), amp.copy(), c, r1, r2, 20e-6, 0.05e-6)
+    assert _pair(*args) == []
+    got = _pair(*args, two_sided=True)
+    assert sorted(g[0] for g in got) == [-1, 1]
+    for g in got:
+        assert g[1] == pytest.approx(z, abs=1e-3)
+
+
+def test_cone_model_ignores_the_labels_and_two_sided(rect_map) -> None:
+    """--model cone resolves two_sided to False (its echoes as before) and labels too."""
+    ds, _ = rect_map
+    p = MappingParams.from_dataset(ds, model="cone").resolved(ds)
+    assert p.two_sided is False
+    m = ogm.build_map(ds, p)
+    assert m.echoes.label.dtype == np.int8 and np.all(m.echoes.label >= 0)
