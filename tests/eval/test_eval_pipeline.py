@@ -73,10 +73,11 @@ def test_paper_lab_range_accuracy(lab_run):
 
 @pytest.mark.xfail(
     reason="measured on paper-fea-plate-v1 seed 0 (wall model): hole recall 0.74, cut 1.00 "
-    "(cone model: hole 0.69, sides bottom 1.00, left 1.00, right 0.72, top 0.04): the hole's top side is seen only from the "
-    "25 cm corridor, 8 cm behind the sensor, where its echo (50 us) and the top edge's (17 cm "
-    "ahead, 106 us) overlap within the 6-period EMAT's ~125 us echo and the direct signal's "
-    "tail; a second corridor pass at y = 0.93 m gives 0.75 (not adopted: F1 falls to 0.64)",
+    "(cone model: hole 0.69, sides bottom 1.00, left 1.00, right 0.72, top 0.04): the "
+    "hole's top side is seen only from the 25 cm corridor, 8 cm behind the sensor, where "
+    "its echo (50 us) and the top edge's (17 cm ahead, 106 us) overlap within the "
+    "6-period EMAT's ~125 us echo and the direct signal's tail; a second corridor pass "
+    "at y = 0.93 m gave 0.75 with the cone model (not adopted: F1 fell to 0.64)",
     strict=True,
 )
 def test_paper_fea_hole_and_cut_found(fea_run):
