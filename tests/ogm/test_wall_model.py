@@ -22,6 +22,16 @@ from ogm.grid import occupancy_masks
 from ogm.params import MappingParams
 
 RECT = (0.0, 0.0, 1.2, 1.0)
+#: The head-on wall limit (docs/mapping.md, 2b "Limits"), measured.
+HEAD_ON = pytest.mark.xfail(
+    reason="measured: the left wall, met head-on (the path runs along its normal), comes "
+    "out as a point reflector: its tangent votes tie over ~6 deg of normal angle, the "
+    "accumulator's first cell (174.4 deg) wins, the +-1 deg refinement cannot reach 180 "
+    "deg and the line's RMS (1.004 mm) is just over LINE_GOOD; widening the refinement to "
+    "+-beta fixes it here but cost the FEA plate F1 0.89 -> 0.81 (outer recall 1.0 -> "
+    "0.74), so it was not adopted",
+    strict=True,
+)
 
 
 def _seg_dist(px: np.ndarray, py: np.ndarray, seg: tuple[float, float, float, float]) -> np.ndarray:
@@ -44,15 +54,7 @@ def rect_map(tmp_path_factory):
     return ds, ogm.build_map(ds)
 
 
-@pytest.mark.xfail(
-    reason="measured: the left wall, met head-on (the path runs along its normal), comes "
-    "out as a point reflector: its tangent votes tie over ~6 deg of normal angle, the "
-    "accumulator's first cell (174.4 deg) wins, the +-1 deg refinement cannot reach 180 "
-    "deg and the line's RMS (1.004 mm) is just over LINE_GOOD; widening the refinement to "
-    "+-beta fixes it here but cost the FEA plate F1 0.89 -> 0.81 (outer recall 1.0 -> "
-    "0.74), so it was not adopted",
-    strict=True,
-)
+@HEAD_ON
 def test_rectangle_gives_its_four_walls(rect_map) -> None:
     """Issue 16: the four walls come out as four segments within 2 mm and 1 deg of the
     truth, and no occupied cell lies farther than 5 mm from a wall."""
@@ -81,15 +83,7 @@ def test_rectangle_gives_its_four_walls(rect_map) -> None:
     assert d.max() <= 5e-3
 
 
-@pytest.mark.xfail(
-    reason="measured: the left wall, met head-on (the path runs along its normal), comes "
-    "out as a point reflector: its tangent votes tie over ~6 deg of normal angle, the "
-    "accumulator's first cell (174.4 deg) wins, the +-1 deg refinement cannot reach 180 "
-    "deg and the line's RMS (1.004 mm) is just over LINE_GOOD; widening the refinement to "
-    "+-beta fixes it here but cost the FEA plate F1 0.89 -> 0.81 (outer recall 1.0 -> "
-    "0.74), so it was not adopted",
-    strict=True,
-)
+@HEAD_ON
 def test_rectangle_echoes_are_labelled_walls(rect_map) -> None:
     """First-order echoes only (synth.py writes no multiples): every echo in range
     supports a wall, none is called a multiple."""
