@@ -803,7 +803,8 @@ def _two_sided(
     equal range (a robot midway between two parallel edges), whose mixtures at R1 and
     R2 are mirror images. Unsplit, each receiver's peak is the mixture's, and the
     range follows from the mean time with the receivers' mid-point offset (their x
-    offsets average out); split on both receivers (:func:`_first_arrivals` kept the
+    offsets average out), and each side's amplitude is half the mixture's; split on
+    both receivers (:func:`_first_arrivals` kept the
     first arrival of each), R1's peak is the forward echo and R2's the backward one,
     each ranged with its own receiver's offset. Peaks within twice
     the receivers' delay of a ``paired`` echo are left alone: there the two-echo fit
@@ -835,8 +836,9 @@ def _two_sided(
             if both_split:
                 t_own, (x_own, y_own) = (float(ta[i]), r1) if d > 0 else (float(tb[j]), r2)
                 z = _range(t_own, c, x_own, y_own, d)
-            else:
+            else:  # the mixture's peak: each side's share is about half of it
                 z = _range(tm, c, xm, ym, d)
+                amp *= 0.5
             if not math.isnan(z) and z > 0:
                 out.append((d, z, float(ta[i]), float(tb[j]), amp, first))
     return out

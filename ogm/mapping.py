@@ -331,7 +331,9 @@ def build_map(
     p = (params or MappingParams.from_dataset(ds)).resolved(ds)
     table = echoes if echoes is not None else extract_echoes(ds, p)
     cones = cones_of(ds, table, p)
-    found = extract_walls(table, _beams(cones), p, z_ref=_reference_distance(ds))
+    found = extract_walls(
+        table, _beams(cones), p, z_ref=_reference_distance(ds), edge_units=_edge_units(ds, p)
+    )
     table = dataclasses.replace(table, label=found.labels)
     if p.model == "cone":
         grid = grid_for(ds, table, p)
@@ -359,6 +361,15 @@ def build_map(
 def _reference_distance(ds: Dataset) -> float:
     """m, distance of the reference echo's edge (the amplitude unit, docs/design.md)."""
     return float(ds.attrs.get("reference_distance", 1.0))
+
+
+def _edge_units(ds: Dataset, p: MappingParams) -> bool:
+    """Whether the echo amplitudes are re a free edge's echo: normalised to the dataset's
+    ``reference`` or to a given ``reference_value`` (:func:`ogm.echoes.reference_level`),
+    not to each A-scan's direct signal."""
+    if p.normalise_to == "value" or p.reference_value is not None:
+        return True
+    return p.normalise_to in ("auto", "reference") and ds.reference is not None
 
 
 def _beams(cones: Cones) -> Beams:

@@ -3,7 +3,8 @@
 Units are SI (s, Hz, m, rad) except ``threshold_db`` (dB re the reference envelope peak).
 ``None`` means "take it from the dataset" (``beta``, ``group_velocity``, ``dead_zone``) or
 "derive it" (``sigma`` = ``beta / 2``; ``min_separation`` = half the excitation length;
-``extent`` from the plate outline or the echoes, see :func:`ogm.mapping.grid_for`).
+``extent`` from the believed poses and the echoes or walls, see :func:`ogm.mapping.grid_for`;
+``two_sided`` from ``model``).
 """
 
 from __future__ import annotations

@@ -14,30 +14,38 @@ sonar line extraction of J. D. Tardos, J. Neira, P. M. Newman and J. J. Leonard,
 2002 (an echo votes for every line tangent to its arc). Walls are taken one at a time,
 strongest first (:func:`extract_walls`):
 
-1. vote every first-order candidate (:func:`ogm.echo_labels.label_multiples`) into
+1. vote every first-order candidate (:func:`ogm.echo_labels.label_multiples`,
+   :func:`~ogm.echo_labels.label_converted`) into
    ``(phi, rho)`` cells of ``wall_angle_step`` x ``wall_range_step``, each cell
    summed with its two rho neighbours;
 2. at the best cell, refine ``phi`` (+-1 deg, 41 steps) and ``rho`` (the mean
    residual) over the echoes within ``wall_tolerance``; keep the most inliers, then the
-   least RMS;
+   least RMS; then refit the line to those inliers alone (least squares over
+   ``phi +- beta``, :func:`_refit`);
 3. drop the inliers whose path to the wall crosses an opaque wall already found
    (:data:`~ogm.echo_labels.OCCLUDED`: an SH wave does not pass a free edge);
 4. if one point explains the inliers clearly better than the line (range circles
    through one point, least squares, RMS under ``POINT_GAIN`` times the line's, and
    the line's above ``LINE_GOOD wall_tolerance``; a wall met head-on and a point on
-   the path's line give the same ranges, and ties go to the wall), they are a point
-   reflector (a corner, a vertex):
+   the path's line give the same ranges, and ties go to the wall), or at least as
+   well with the point within ``2 wall_tolerance`` of a wall already found (a corner
+   of two walls returns the echo from its vertex; a weld meeting an edge, an edge's
+   end), they are a point reflector (a corner, a vertex):
    :data:`~ogm.echo_labels.POINT`, not a wall;
 5. the wall's *specular span* is that of the feet of its inliers, cut where the
    range-compensated amplitude ``A sqrt(z / z_ref)`` falls below half its median (the
    Kirchhoff amplitude at the end of a reflecting face is one half, -6 dB); an end that
    is not cut is *open*: the wall goes on beyond what was seen;
-6. forward check: of the beams that should hear the wall (its foot inside the specular
+6. a line stronger than a free edge (compensated amplitude over
+   ``MAX_EDGE_AMPLITUDE``) is a multiple; a line weaker than one (under
+   ``EDGE_AMPLITUDE``) near a corner of two edges found so far and oblique to both is
+   that corner's converted echo (:func:`_at_corner`);
+7. forward check: of the beams that should hear the wall (its foot inside the specular
    span, normal within ``beta``, path not blocked by an opaque wall, its predicted echo
    ``A sqrt(z_ref / z)`` at least twice the detection threshold, and fewer than
    ``echoes_per_direction`` echoes nearer), at least ``wall_min_ratio`` must have an
    inlier, else the line is a coincidence of unrelated echoes (:data:`UNEXPLAINED`);
-7. the wall is opaque if its compensated amplitude is at least
+8. the wall is opaque if its compensated amplitude is at least
    ``wall_opaque_amplitude`` (a free edge reflects all: ~1; a weld a few per cent);
    echoes of the same beams within ``2 wall_tolerance`` are spent with it (one wall,
    one line).
@@ -85,6 +93,18 @@ POINT_GAIN = 0.5
 #: A line whose echoes fit it within this fraction of ``wall_tolerance`` (RMS; 1 mm at
 #: 4 mm, below the paper's 1.7 mm range accuracy) is a wall whatever a point does.
 LINE_GOOD = 0.25
+#: Range-compensated amplitude (re the reference edge) above which a line is not one
+#: reflector: a free edge returns SH0 totally (the reference is one), so a stronger
+#: "wall" is a coherent sum of paths (a multiple).
+MAX_EDGE_AMPLITUDE = 1.5
+#: Amplitude of a free edge, at least (-3 dB re the reference: 0.9-1.1 on the built-ins).
+EDGE_AMPLITUDE = 0.7
+#: m, a weaker oblique line whose feet lie this close to a corner of two free edges is
+#: the corner's SH0 -> S0 -> SH0 converted echo (docs/physics.md 4a), not a wall.
+CORNER_ZONE = 0.15
+#: Smallest angle between two edges that make a corner, and between such a line and
+#: each of them.
+CORNER_EDGE_ANGLE = math.radians(60.0)
 #: Most walls taken from one dataset.
 MAX_WALLS = 80
 #: A wall's occupied log-odds is ``l_occ`` per echo, at most this many.
@@ -199,6 +219,39 @@ def _crosses(
     return np.asarray((o1 * o2 < 0) & (o3 * o4 < 0))
 
 
+def _at_corner(centre: NDArray[np.float64], phi: float, edges: list[Wall]) -> bool:
+    """Whether ``centre`` (m) lies within ``CORNER_ZONE`` of the crossing of two free
+    edges found so far that meet at ``CORNER_EDGE_ANGLE`` or more, with the line of
+    normal angle ``phi`` (rad) oblique to both (``CORNER_MIN_ANGLE`` or more)."""
+    for i, a in enumerate(edges):
+        for b in edges[i + 1 :]:
+            between = float(_angle_diff(a.phi, b.phi))
+            if not CORNER_EDGE_ANGLE <= between <= math.pi - CORNER_EDGE_ANGLE:
+                continue
+            oblique = all(
+                CORNER_MIN_ANGLE <= float(_angle_diff(phi, w.phi)) <= math.pi - CORNER_MIN_ANGLE
+                for w in (a, b)
+            )
+            if not oblique:
+                continue
+            m = np.array([[a.normal[0], a.normal[1]], [b.normal[0], b.normal[1]]])
+            corner = np.linalg.solve(m, np.array([a.rho, b.rho]))
+            if float(np.hypot(*(centre - corner))) <= CORNER_ZONE:
+                return True
+    return False
+
+
+def _near_segments(q: NDArray[np.float64], segments: list[NDArray[np.float64]], d: float) -> bool:
+    """Whether point ``q`` (m) lies within ``d`` (m) of any segment ``(x0, y0, x1, y1)``."""
+    for seg in segments:
+        a, b = seg[:2], seg[2:]
+        ab = b - a
+        u = float(np.clip((q - a) @ ab / max(float(ab @ ab), 1e-24), 0.0, 1.0))
+        if float(np.hypot(*(q - a - u * ab))) <= d:
+            return True
+    return False
+
+
 def _fit_point(
     px: NDArray[np.float64],
     py: NDArray[np.float64],
@@ -286,6 +339,27 @@ def _refine(
     return None if best is None else (best[1], best[2], best[3])
 
 
+def _refit(
+    e: _Echoes, idx: NDArray[np.intp], phi0: float, beta: float, step: float
+) -> tuple[float, float, float]:
+    """Least-squares line of a fixed set of echoes: the normal angle within ``beta`` of
+    ``phi0`` (steps of ``step / 4``, every echo's beam still holding it) with the least
+    RMS tangent residual, and its ``rho`` (the mean). Returns (phi, rho, rms). The set
+    is not re-gathered, so the refit cannot take in other echoes; it fixes the angle of a
+    wall met head-on, whose tangent votes tie over a range of angles."""
+    best = (math.inf, phi0, 0.0)
+    n = int(math.ceil(4 * beta / step))
+    for phi in phi0 + np.arange(-n, n + 1) * (step / 4):
+        if not np.all(_angle_diff(phi, e.th[idx]) <= beta):
+            continue
+        v = e.px[idx] * math.cos(phi) + e.py[idx] * math.sin(phi) + e.z[idx]
+        rho = float(v.mean())
+        rms = float(np.sqrt(np.mean((v - rho) ** 2)))
+        if rms < best[0] - 1e-12:
+            best = (rms, float(phi), rho)
+    return best[1], best[2], best[0]
+
+
 def _span(
     e: _Echoes, idx: NDArray[np.intp], phi: float, rho: float, beta: float, p: MappingParams
 ) -> tuple[float, float, bool, bool, float, float]:
@@ -342,18 +416,28 @@ def _candidates(echoes: EchoTable, labels: NDArray[np.int8], z_ref: float) -> _E
     )  # fmt: skip
 
 
-def extract_walls(echoes: EchoTable, beams: Beams, p: MappingParams, *, z_ref: float) -> WallSet:
+def extract_walls(
+    echoes: EchoTable, beams: Beams, p: MappingParams, *, z_ref: float, edge_units: bool = True
+) -> WallSet:
     """Walls and point reflectors of a dataset's echoes, and every echo's label (the
     steps of the module docstring). ``p`` resolved (``beta`` known); ``z_ref`` m, the
-    reference echo's distance (the amplitude unit, docs/design.md)."""
+    reference echo's distance (the amplitude unit, docs/design.md). ``edge_units``:
+    whether the amplitudes are re a free edge's echo (the dataset's reference or a
+    calibration value); if not (normalised to each A-scan's direct signal), the
+    amplitude rules (opaque, stronger than an edge, a corner's converted echo, the
+    forward check's detection range) are skipped: every wall is opaque."""
     assert p.beta is not None
     beta, tol = p.beta, p.wall_tolerance
     labels = lab.label_multiples(echoes, p.multiple_tolerance, p.z_max)
+    assert p.group_velocity is not None
+    labels = lab.label_converted(echoes, labels, p.group_velocity)
     e = _candidates(echoes, labels, z_ref)
     alive = np.ones(e.rows.size, dtype=bool)
     acc = _Accumulator(e.px, e.py, e.th, e.z, beta, p) if e.rows.size else None
     walls: list[Wall] = []
     opaque: list[NDArray[np.float64]] = []
+    found_segments: list[NDArray[np.float64]] = []
+    edges: list[Wall] = []
     points: list[NDArray[np.float64]] = []
     point_support: list[int] = []
 
@@ -379,17 +463,26 @@ def extract_walls(echoes: EchoTable, beams: Beams, p: MappingParams, *, z_ref: f
         idx = idx[~hidden]
         if idx.size < p.wall_min_support:
             continue
-        res = e.residual(phi, rho)[idx]
-        rms_line = float(np.sqrt(np.mean(res**2)))
+        phi, rho, rms_line = _refit(e, idx, phi, beta, p.wall_angle_step)
         q, rms_point = _fit_point(e.px[idx], e.py[idx], e.z[idx], e.th[idx])
-        if rms_line > LINE_GOOD * tol and rms_point < POINT_GAIN * rms_line:
+        clear_point = rms_line > LINE_GOOD * tol and rms_point < POINT_GAIN * rms_line
+        on_a_wall = rms_point <= rms_line and _near_segments(q, found_segments, 2 * tol)
+        if clear_point or on_a_wall:
             spend(idx, lab.POINT)
             points.append(q)
             point_support.append(int(idx.size))
             continue
         s0, s1, open0, open1, reach0, reach1 = _span(e, idx, phi, rho, beta, p)
         amplitude = float(np.median(e.amp[idx]))
-        n_exp = _expected((phi, rho, s0, s1), beams, opaque, amplitude, z_ref, p)
+        if edge_units and amplitude > MAX_EDGE_AMPLITUDE:
+            spend(idx, lab.MULTIPLE)
+            continue
+        centre = np.array([np.mean(fx[~hidden]), np.mean(fy[~hidden])])
+        if edge_units and amplitude < EDGE_AMPLITUDE and _at_corner(centre, phi, edges):
+            spend(idx, lab.CONVERTED)
+            continue
+        heard = amplitude if edge_units else math.inf
+        n_exp = _expected((phi, rho, s0, s1), beams, opaque, heard, z_ref, p)
         if idx.size < p.wall_min_ratio * max(n_exp, 1):
             spend(idx, lab.UNEXPLAINED)
             continue
@@ -399,8 +492,11 @@ def extract_walls(echoes: EchoTable, beams: Beams, p: MappingParams, *, z_ref: f
         )  # fmt: skip
         walls.append(wall)
         spend(idx, lab.WALL)
-        if amplitude >= p.wall_opaque_amplitude:
+        found_segments.append(np.concatenate([wall.point(s0 - reach0), wall.point(s1 + reach1)]))
+        if not edge_units or amplitude >= p.wall_opaque_amplitude:
             opaque.append(np.concatenate([wall.point(s0 - reach0), wall.point(s1 + reach1)]))
+        if not edge_units or amplitude >= EDGE_AMPLITUDE:
+            edges.append(wall)
         near = alive & e.in_beam(phi, beta) & (np.abs(e.residual(phi, rho)) <= 2 * tol)
         alive[near] = False  # the same wall again: spent, keeps its candidate label
     segments = close_corners(walls, p.wall_corner_reach)

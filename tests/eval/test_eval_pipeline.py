@@ -72,7 +72,7 @@ def test_paper_lab_range_accuracy(lab_run):
 
 
 @pytest.mark.xfail(
-    reason="measured on paper-fea-plate-v1 seed 0 (wall model): hole recall 0.74, cut 1.00 "
+    reason="measured on paper-fea-plate-v1 seed 0 (wall model): hole recall 0.68, cut 1.00 "
     "(cone model: hole 0.69, sides bottom 1.00, left 1.00, right 0.72, top 0.04): the "
     "hole's top side is seen only from the 25 cm corridor, 8 cm behind the sensor, where "
     "its echo (50 us) and the top edge's (17 cm ahead, 106 us) overlap within the "
@@ -87,13 +87,13 @@ def test_paper_fea_hole_and_cut_found(fea_run):
 
 
 #: Issue 16 targets of the wall model (median over seeds 0-4; gated here on seed 0).
-WALL_TARGETS = {"fea": (0.85, 0.80), "lab": (0.88, 0.84)}
+WALL_TARGETS = {"fea": (0.85, 0.80), "lab": (0.88, 0.85)}
 
 
 def test_wall_model_maps_the_paper_plates(fea_run, lab_run):
     """Issue 16: the default wall model's F1 and precision on the paper's plates, seed 0
-    (measured 0.891 / 0.833 FEA, 0.889 / 0.849 lab; the lab precision target is 0.85 on
-    the median of seeds 0-4, 0.867, so seed 0 is gated at 0.84)."""
+    (measured 0.940 / 0.932 FEA, 0.965 / 0.971 lab; medians of seeds 0-4 0.932 / 0.916
+    and 0.966 / 0.972)."""
     for name, run in (("fea", fea_run), ("lab", lab_run)):
         f1, prec = WALL_TARGETS[name]
         m = run.scores["map"]

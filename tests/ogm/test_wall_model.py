@@ -22,16 +22,6 @@ from ogm.grid import occupancy_masks
 from ogm.params import MappingParams
 
 RECT = (0.0, 0.0, 1.2, 1.0)
-#: The head-on wall limit (docs/mapping.md, 2b "Limits"), measured.
-HEAD_ON = pytest.mark.xfail(
-    reason="measured: the left wall, met head-on (the path runs along its normal), comes "
-    "out as a point reflector: its tangent votes tie over ~6 deg of normal angle, the "
-    "accumulator's first cell (174.4 deg) wins, the +-1 deg refinement cannot reach 180 "
-    "deg and the line's RMS (1.004 mm) is just over LINE_GOOD; widening the refinement to "
-    "+-beta fixes it here but cost the FEA plate F1 0.89 -> 0.81 (outer recall 1.0 -> "
-    "0.74), so it was not adopted",
-    strict=True,
-)
 
 
 def _seg_dist(px: np.ndarray, py: np.ndarray, seg: tuple[float, float, float, float]) -> np.ndarray:
@@ -54,7 +44,6 @@ def rect_map(tmp_path_factory):
     return ds, ogm.build_map(ds)
 
 
-@HEAD_ON
 def test_rectangle_gives_its_four_walls(rect_map) -> None:
     """Issue 16: the four walls come out as four segments within 2 mm and 1 deg of the
     truth, and no occupied cell lies farther than 5 mm from a wall."""
@@ -83,7 +72,6 @@ def test_rectangle_gives_its_four_walls(rect_map) -> None:
     assert d.max() <= 5e-3
 
 
-@HEAD_ON
 def test_rectangle_echoes_are_labelled_walls(rect_map) -> None:
     """First-order echoes only (synth.py writes no multiples): every echo in range
     supports a wall, none is called a multiple."""
@@ -164,3 +152,38 @@ def test_cone_model_ignores_the_labels_and_two_sided(rect_map) -> None:
     assert p.two_sided is False
     m = ogm.build_map(ds, p)
     assert m.echoes.label.dtype == np.int8 and np.all(m.echoes.label >= 0)
+
+
+def test_weak_echo_just_before_a_stronger_one_is_converted(rect_map) -> None:
+    """A corner's SH0 -> S0 -> SH0 echo leads the corner's own echo by 9-23 us and is
+    about 13 dB weaker (docs/physics.md 4a): an echo 20 mm (12.5 us two-way at 3200
+    m/s) before one 5x stronger on the same beam is labelled converted; 100 mm before
+    (62 us, over CONVERTED_LEAD) or before a weaker one, it is a first-order candidate."""
+    ds, _ = rect_map
+    x = ds.pose[:, 0]
+    rows = [(0, 1, 0.40), (0, 1, 0.42), (1, 1, 0.40), (1, 1, 0.50), (2, 1, 0.40), (2, 1, 0.42)]
+    table = _table(rows, x)
+    amp = np.array([0.2, 1.0, 0.2, 1.0, 1.0, 0.2])
+    table = dataclasses.replace(table, amplitude=amp)
+    first = lab.label_multiples(table, 0.005, 3.0)
+    got = lab.label_converted(table, first, 3200.0)
+    assert list(got) == [lab.CONVERTED] + [lab.UNEXPLAINED] * 5
+
+
+def test_a_line_stronger_than_a_free_edge_is_not_a_wall(rect_map) -> None:
+    """A free edge returns SH0 totally (the reference is one): echoes that line up as a
+    wall but are twice the reference (range-compensated) are a coherent sum of paths,
+    labelled multiple, and nothing is painted; at the reference's level the same echoes
+    make a wall."""
+    ds, _ = rect_map
+    x = ds.pose[:, 0]
+    rows = [(k, 1, 0.35) for k in range(x.size)]
+    z_ref = float(ds.attrs["reference_distance"])
+    for level, want_walls in ((2.0, 0), (1.0, 1)):
+        table = dataclasses.replace(
+            _table(rows, x), amplitude=np.full(len(rows), level * np.sqrt(z_ref / 0.35))
+        )
+        m = ogm.build_map(ds, MappingParams.from_dataset(ds), echoes=_remap_arrangement(table, ds))
+        assert len(m.walls) == want_walls
+        want = lab.MULTIPLE if want_walls == 0 else lab.WALL
+        assert np.all(m.echoes.label == want)
