@@ -82,8 +82,9 @@ REFINE_STEPS = 41
 CROSS_GUARD = 0.006
 #: Smallest angle (rad) between two walls that meet at a corner.
 CORNER_MIN_ANGLE = math.radians(20.0)
-#: m, slack on the specular side of an open end when looking for its corner.
-CORNER_SLACK = 0.01
+#: m, how far inside its span an open end may meet its corner (the feet nearest an end
+#: may be the corner's diffraction, within ``wall_tolerance`` of the line).
+CORNER_SLACK = 0.05
 #: m, nearest distance at which a beam is expected to hear a wall.
 NEAREST_WALL = 0.02
 #: A point reflector must fit the echoes with at most this fraction of the line's RMS:

@@ -42,3 +42,33 @@ def test_bad_extent_is_one_line_and_exit_2(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--extent" in err[0], err
     assert not out.exists()
+
+
+def test_model_option_picks_the_inverse_model_and_labels_round_trip(
+    lab: Path, tmp_path: Path
+) -> None:
+    """``--model cone`` is the paper's Algorithm 2 (its echoes as before: no two-sided
+    echoes), the default is the wall model; both write the echo labels, which read back."""
+    maps = {}
+    for model in ("cone", None):
+        out = tmp_path / f"{model}.h5"
+        argv = ["map", str(lab), "-o", str(out)] + ([] if model is None else ["--model", model])
+        assert main(argv) == 0
+        maps[model] = ogm.read_map(out)
+    assert maps["cone"].params["model"] == "cone" and maps["cone"].params["two_sided"] is False
+    assert maps[None].params["model"] == "wall" and maps[None].params["two_sided"] is True
+    for m in maps.values():
+        assert m.echoes.label.dtype.kind == "i" and set(m.echoes.label.tolist()) <= set(range(6))
+    # truth-free extents: the cone's holds every echo's on-axis point (ghosts included),
+    # the wall model's its walls
+    assert maps["cone"].log_odds.size > maps[None].log_odds.size
+
+
+def test_bad_model_is_one_line_and_exit_2(
+    lab: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "m.h5"
+    assert main(["map", str(lab), "-o", str(out), "--model", "arc"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--model" in err[0], err
+    assert not out.exists()
