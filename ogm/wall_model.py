@@ -50,7 +50,8 @@ strongest first (:func:`extract_walls`):
    echoes of the same beams within ``2 wall_tolerance`` are spent with it (one wall,
    one line).
 
-Open ends are then carried to the nearest wall they meet within ``wall_corner_reach``
+With every wall known, a wall most of whose echoes lie behind another opaque wall is
+dropped (:func:`_drop_hidden`). Open ends are then carried to the nearest wall they meet within ``wall_corner_reach``
 (a corner), else extended by the beam's footprint on the wall, at most
 ``wall_extension`` (:func:`close_corners`). The grid (:func:`wall_log_odds`) gets the
 walls as occupied bands ``wall_band`` wide, and the free sweeps of the cones of
@@ -439,6 +440,7 @@ def extract_walls(
     opaque: list[NDArray[np.float64]] = []
     found_segments: list[NDArray[np.float64]] = []
     edges: list[Wall] = []
+    opaque_of: dict[int, NDArray[np.float64]] = {}  # wall index -> its opaque segment
     points: list[NDArray[np.float64]] = []
     point_support: list[int] = []
 
@@ -496,10 +498,12 @@ def extract_walls(
         found_segments.append(np.concatenate([wall.point(s0 - reach0), wall.point(s1 + reach1)]))
         if not edge_units or amplitude >= p.wall_opaque_amplitude:
             opaque.append(np.concatenate([wall.point(s0 - reach0), wall.point(s1 + reach1)]))
+            opaque_of[len(walls) - 1] = opaque[-1]
         if not edge_units or amplitude >= EDGE_AMPLITUDE:
             edges.append(wall)
         near = alive & e.in_beam(phi, beta) & (np.abs(e.residual(phi, rho)) <= 2 * tol)
         alive[near] = False  # the same wall again: spent, keeps its candidate label
+    walls = _drop_hidden(walls, echoes, labels, opaque_of)
     segments = close_corners(walls, p.wall_corner_reach)
     return WallSet(
         walls=walls,
@@ -508,6 +512,37 @@ def extract_walls(
         point_support=np.asarray(point_support, dtype=np.int64),
         labels=labels,
     )
+
+
+def _drop_hidden(
+    walls: list[Wall], echoes: EchoTable, labels: NDArray[np.int8],
+    opaque_of: dict[int, NDArray[np.float64]],
+) -> list[Wall]:  # fmt: skip
+    """The walls less those most of whose echoes lie behind another opaque wall (found
+    before or after it): strongest first, a wall that goes no longer hides others. Its
+    echoes are relabelled :data:`~ogm.echo_labels.OCCLUDED` (``labels`` in place).
+
+    Walls are taken strongest first, so a ghost with more echoes than the edge in
+    front of it (a reverberation heard along a whole leg, the edge met head-on) is
+    found before that edge and passes the occlusion test of step 3; this is the same
+    test with every wall known."""
+    kept: list[Wall] = []
+    gone: set[int] = set()
+    for i, w in enumerate(walls):
+        rows = w.support
+        px, py = echoes.x[rows], echoes.y[rows]
+        d = w.rho - (px * w.normal[0] + py * w.normal[1])
+        fx, fy = px + d * w.normal[0], py + d * w.normal[1]
+        hidden = np.zeros(rows.size, dtype=bool)
+        for j, seg in opaque_of.items():
+            if j != i and j not in gone:
+                hidden |= _crosses(px, py, fx, fy, seg[:2], seg[2:])
+        if hidden.mean() > 0.5:
+            gone.add(i)
+            labels[rows] = lab.OCCLUDED
+        else:
+            kept.append(w)
+    return kept
 
 
 def _corner(w: Wall, v: Wall, reach: float) -> float | None:
