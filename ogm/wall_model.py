@@ -51,9 +51,10 @@ strongest first (:func:`extract_walls`):
    one line).
 
 With every wall known, a wall most of whose echoes lie behind another opaque wall is
-dropped (:func:`_drop_hidden`). Open ends are then carried to the nearest wall they meet within ``wall_corner_reach``
-(a corner), else extended by the beam's footprint on the wall, at most
-``wall_extension`` (:func:`close_corners`). The grid (:func:`wall_log_odds`) gets the
+dropped (:func:`_drop_hidden`). Open ends are then carried to the nearest wall they
+meet within ``wall_corner_reach`` (a corner), else extended by the beam's footprint on
+the wall, at most ``wall_extension`` (:func:`close_corners`). The grid
+(:func:`ogm.mapping.build_map`, :func:`paint_walls`) gets the
 walls as occupied bands ``wall_band`` wide, and the free sweeps of the cones of
 Algorithm 2 (the same kernel, without their occupied bands), shadowed by the walls:
 so only echoes that survived classification shield anything.
