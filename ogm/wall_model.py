@@ -289,16 +289,31 @@ class _Accumulator:
         rho = px[:, None] * np.cos(phi) + py[:, None] * np.sin(phi) + z[:, None]
         self.rho_bin = np.round((rho + self.rho_max) / self.drho).astype(np.int64)
 
+        self.alive = np.zeros(px.size, dtype=bool)
+        self.acc = np.zeros(self.nphi * self.nrho, dtype=np.int64)
+
+    def _add(self, rows: NDArray[np.bool_], sign: int) -> None:
+        """Add (+1) or remove (-1) the votes of ``rows``, each into its cell and the two
+        rho neighbours (a cell wraps around in rho, as ``np.roll`` would; the end bins
+        are padding and hold no votes)."""
+        sel = self.inside & rows[:, None]
+        ph, rh = self.phi_bin[sel], self.rho_bin[sel]
+        for shift in (-1, 0, 1):
+            flat = ph * self.nrho + (rh + shift) % self.nrho
+            self.acc -= -sign * np.bincount(flat, minlength=self.acc.size)
+
     def best(self, alive: NDArray[np.bool_]) -> tuple[float, float, float]:
         """(votes, phi rad, rho m) of the best cell of the live echoes' votes, each cell
-        summed with its two rho neighbours."""
-        sel = self.inside & alive[:, None]
-        flat = self.phi_bin[sel] * self.nrho + self.rho_bin[sel]
-        acc = np.bincount(flat, minlength=self.nphi * self.nrho).reshape(self.nphi, self.nrho)
-        acc = acc + np.roll(acc, 1, axis=1) + np.roll(acc, -1, axis=1)
-        b = int(np.argmax(acc))
+        summed with its two rho neighbours (kept up to date as echoes are spent)."""
+        gone, new = self.alive & ~alive, alive & ~self.alive
+        if gone.any():
+            self._add(gone, -1)
+        if new.any():
+            self._add(new, +1)
+        self.alive = alive.copy()
+        b = int(np.argmax(self.acc))
         ip, ir = divmod(b, self.nrho)
-        return float(acc.flat[b]), ip * self.dphi, ir * self.drho - self.rho_max
+        return float(self.acc[b]), ip * self.dphi, ir * self.drho - self.rho_max
 
 
 @dataclass
