@@ -65,7 +65,20 @@ def _map(args: argparse.Namespace) -> int:
         f"{args.output}: {nx} x {ny} cells at {m.grid.resolution * 1000:g} mm, {n} echoes, "
         f"{nw} walls"
     )
+    print(f"echo labels: {label_summary(m.echoes.label)}")
     return 0
+
+
+def label_summary(labels: object) -> str:
+    """``"wall 812, multiple 256, ..."``: the count of each echo label (docs/mapping.md 2b)."""
+    import numpy as np
+
+    from ogm.echo_labels import LABEL_NAMES
+
+    values, counts = np.unique(np.asarray(labels), return_counts=True)
+    return ", ".join(
+        f"{LABEL_NAMES.get(int(v), str(v))} {c}" for v, c in zip(values, counts, strict=True)
+    )
 
 
 def register(sub: argparse._SubParsersAction) -> None:
