@@ -92,8 +92,8 @@ WALL_TARGETS = {"fea": (0.85, 0.80), "lab": (0.88, 0.85)}
 
 def test_wall_model_maps_the_paper_plates(fea_run, lab_run):
     """Issue 16: the default wall model's F1 and precision on the paper's plates, seed 0
-    (measured 0.940 / 0.932 FEA, 0.965 / 0.971 lab; medians of seeds 0-4 0.932 / 0.916
-    and 0.966 / 0.972)."""
+    (measured 0.968 / 0.988 FEA, 0.970 / 0.980 lab; medians of seeds 0-4 0.960 / 0.970
+    and 0.972 / 0.983)."""
     for name, run in (("fea", fea_run), ("lab", lab_run)):
         f1, prec = WALL_TARGETS[name]
         m = run.scores["map"]
