@@ -188,6 +188,10 @@ class MappingParams:
         m, how far an open wall end is carried to meet another wall (a corner).
     wall_band : float
         m, width of a wall's occupied band in the grid.
+    wall_forward_check : bool
+        Remove opaque walls that the measured first echoes contradict (the forward
+        model, :func:`ogm.wall_model.forward_refine`); default False: measured, it
+        changes none of the built-in maps (docs/mapping.md 2b).
     """
 
     band_low: float = 50e3
@@ -229,6 +233,7 @@ class MappingParams:
     wall_extension: float = 0.05
     wall_corner_reach: float = 0.3
     wall_band: float = 0.003
+    wall_forward_check: bool = False
 
     def __post_init__(self) -> None:
         def bad(name: str, why: str) -> MappingInputError:

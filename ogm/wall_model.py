@@ -51,7 +51,10 @@ strongest first (:func:`extract_walls`):
    one line).
 
 With every wall known, a wall most of whose echoes lie behind another opaque wall is
-dropped (:func:`_drop_hidden`). Open ends are then carried to the nearest wall they
+dropped (:func:`_drop_hidden`). Then, with ``wall_forward_check``, the forward model:
+each beam's first echo predicted from the opaque walls as drawn is compared with the
+measured one, and a wall that more beams pass through than agree with is removed
+(:func:`forward_refine`). Open ends are then carried to the nearest wall they
 meet within ``wall_corner_reach`` (a corner), else extended by the beam's footprint on
 the wall, at most ``wall_extension`` (:func:`close_corners`). The grid
 (:func:`ogm.mapping.build_map`, :func:`paint_walls`) gets the
@@ -519,7 +522,10 @@ def extract_walls(
             edges.append(wall)
         near = alive & e.in_beam(phi, beta) & (np.abs(e.residual(phi, rho)) <= 2 * tol)
         alive[near] = False  # the same wall again: spent, keeps its candidate label
+    walls_all = list(walls)
     walls = _drop_hidden(walls, echoes, labels, opaque_of)
+    if p.wall_forward_check:
+        walls = forward_refine(walls, [walls_all[i] for i in opaque_of], beams, labels, p)
     segments = close_corners(walls, p.wall_corner_reach)
     return WallSet(
         walls=walls,
@@ -559,6 +565,70 @@ def _drop_hidden(
         else:
             kept.append(w)
     return kept
+
+
+def _first_opaque(
+    segments: NDArray[np.float64], beams: Beams, beta: float, z_max: float
+) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+    """Per beam, the range (m) of the first echo the segments predict (the nearest
+    segment whose normal, from the apex, is within ``beta`` of the beam and whose foot
+    lies on it, between ``NEAREST_WALL`` and ``z_max``) and that segment's index (-1:
+    none; range ``inf``)."""
+    best = np.full(beams.x.size, np.inf)
+    who = np.full(beams.x.size, -1, dtype=np.intp)
+    for k, (x0, y0, x1, y1) in enumerate(segments):
+        t = np.array([x1 - x0, y1 - y0])
+        length = float(np.hypot(*t))
+        if length <= 0:
+            continue
+        t /= length
+        nrm = np.array([t[1], -t[0]])
+        side = (beams.x - x0) * nrm[0] + (beams.y - y0) * nrm[1]
+        dist = np.abs(side)
+        towards = np.where(side < 0, 1.0, -1.0)
+        phi = np.arctan2(towards * nrm[1], towards * nrm[0])
+        foot = (beams.x - x0) * t[0] + (beams.y - y0) * t[1]
+        ok = (_angle_diff(phi, beams.theta) <= beta) & (foot >= 0) & (foot <= length)
+        ok &= (dist > NEAREST_WALL) & (dist < z_max) & (dist < best)
+        best[ok], who[ok] = dist[ok], k
+    return best, who
+
+
+def forward_refine(
+    walls: list[Wall], opaque: list[Wall], beams: Beams, labels: NDArray[np.int8],
+    p: MappingParams,
+) -> list[Wall]:  # fmt: skip
+    """The forward model, given the walls (the paper's future work, section 5; Thrun,
+    Autonomous Robots 15, 2003): predict each beam's first echo from the opaque walls as
+    drawn (corners closed, :func:`close_corners`) and compare with the measured first
+    echo. An opaque wall that is the predicted first reflector of more beams whose
+    measured first echo lies beyond it (the wave went through: an SH wave does not pass
+    a free edge) than of beams that agree with it (within ``2 wall_tolerance``) is
+    removed, greedily, up to three rounds; its echoes become
+    :data:`~ogm.echo_labels.UNEXPLAINED` (``labels`` in place). A beam without an echo
+    says nothing (an oblique wall reflects away from it)."""
+    assert p.beta is not None
+    keep = list(walls)
+    for _ in range(3):
+        drawn = [w for w in keep if any(w is o for o in opaque)]
+        if not drawn:
+            break
+        drawn_segments = close_corners(drawn, p.wall_corner_reach)
+        pred, who = _first_opaque(drawn_segments, beams, p.beta, p.z_max)
+        meas = beams.ranges[:, 0] if beams.ranges.shape[1] else np.full(pred.size, np.inf)
+        slack = 2 * p.wall_tolerance
+        with np.errstate(invalid="ignore"):
+            agree = np.abs(meas - pred) <= slack
+        through = np.isfinite(meas) & (meas > pred + slack)
+        n_through = np.bincount(who[through & (who >= 0)], minlength=len(drawn))
+        n_agree = np.bincount(who[agree & (who >= 0)], minlength=len(drawn))
+        gone = [w for k, w in enumerate(drawn) if n_through[k] > n_agree[k]]
+        if not gone:
+            break
+        for w in gone:
+            labels[w.support] = lab.UNEXPLAINED
+        keep = [w for w in keep if not any(w is g for g in gone)]
+    return keep
 
 
 def _corner(w: Wall, v: Wall, reach: float) -> float | None:

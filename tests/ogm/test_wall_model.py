@@ -187,3 +187,30 @@ def test_a_line_stronger_than_a_free_edge_is_not_a_wall(rect_map) -> None:
         assert len(m.walls) == want_walls
         want = lab.MULTIPLE if want_walls == 0 else lab.WALL
         assert np.all(m.echoes.label == want)
+
+
+def test_forward_model_removes_a_wall_the_beams_pass_through(rect_map) -> None:
+    """The forward model: an opaque wall drawn at y = 0.8 m, between the path (y = 0.3)
+    and the top edge (y = 1.0), predicts first echoes at 0.5 m that the +y beams measure
+    at 0.7 m (the top edge, closed form): it is removed and its echoes relabelled; the
+    true walls stay."""
+    from ogm.wall_model import Beams, Wall, forward_refine
+
+    ds, m = rect_map
+    p = MappingParams.from_dataset(ds).resolved(ds)
+    cones = ogm.mapping.cones_of(ds, m.echoes, p)
+    beams = Beams(x=cones.x, y=cones.y, theta=cones.theta, ranges=cones.ranges)
+
+    def wall(phi: float, rho: float, s0: float, s1: float, rows: list[int]) -> Wall:
+        return Wall(phi=phi, rho=rho, s0=s0, s1=s1, open0=False, open1=False, reach0=0.0,
+                    reach1=0.0, support=np.asarray(rows, dtype=np.intp), amplitude=1.0,
+                    residual=0.0)  # fmt: skip
+
+    # normal +y: tangent t = (-1, 0), s = -x; top edge y = 1.0 and the ghost y = 0.8
+    top = wall(math.pi / 2, 1.0, -1.2, 0.0, [0])
+    ghost = wall(math.pi / 2, 0.8, -0.9, -0.2, [1, 2])
+    labels = np.zeros(len(m.echoes), dtype=np.int8)
+    kept = forward_refine([top, ghost], [top, ghost], beams, labels, p)
+    assert kept == [top]
+    assert labels[1] == lab.UNEXPLAINED and labels[2] == lab.UNEXPLAINED and labels[0] == 0
+    assert forward_refine([top], [top], beams, labels, p) == [top]
