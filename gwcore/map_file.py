@@ -63,7 +63,7 @@ ECHO_DTYPES: dict[str, Any] = {
 }
 
 #: Optional columns of the echo table: ``label``, the echo's class (docs/mapping.md,
-#: "Echo labels"; -1 = not classified).
+#: section 2b, the label table; -1 = not classified).
 ECHO_OPTIONAL_DTYPES: dict[str, Any] = {"label": np.int8}
 
 #: Columns of the wall table, in file order, with their dtypes (docs/mapping.md).
@@ -171,8 +171,15 @@ def _log_odds(f: Any, p: str) -> tuple[np.ndarray, tuple[float, float], float]:
 
 
 def _echoes(f: Any, p: str) -> dict[str, np.ndarray]:
-    present = {k: v for k, v in ECHO_OPTIONAL_DTYPES.items() if k in f.get("echoes", {})}
-    return _table(f, p, "echoes", {**ECHO_DTYPES, **present}, "echo")
+    import h5py
+
+    g = f.get("echoes")
+    group = isinstance(g, h5py.Group)
+    present = {k: v for k, v in ECHO_OPTIONAL_DTYPES.items() if group and k in g}
+    cols = _table(f, p, "echoes", {**ECHO_DTYPES, **present}, "echo")
+    if "label" in cols and not np.all((cols["label"] >= -1) & (cols["label"] <= 127)):
+        raise MapFormatError(f"{p}: echo column 'label' holds values outside -1..127")
+    return cols
 
 
 def _table(f: Any, p: str, group: str, dtypes: dict[str, Any], what: str) -> dict[str, np.ndarray]:
@@ -201,6 +208,12 @@ def _table(f: Any, p: str, group: str, dtypes: dict[str, Any], what: str) -> dic
         a = np.asarray(d[()])
         if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
             raise MapFormatError(f"{p}: {what} column {name!r} holds NaN or Inf")
+        if np.dtype(dt).kind in "iu" and a.size and a.dtype.kind in "iu":
+            info = np.iinfo(dt)
+            if int(a.min()) < info.min or int(a.max()) > info.max:
+                raise MapFormatError(
+                    f"{p}: {what} column {name!r} holds values outside its type {np.dtype(dt)}"
+                )
         cols[name] = a.astype(dt, copy=False)
     lengths = {len(a) for a in cols.values()}
     if len(lengths) != 1:

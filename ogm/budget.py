@@ -22,6 +22,7 @@ command line compares it with a bound before it starts (``gwogm map --max-memory
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 from .echoes import BLOCK_POSES, PREFETCH
@@ -60,4 +61,15 @@ def map_memory(ds: Dataset, params: MappingParams) -> int:
     cells, w, h = _grid(ds, params)
     grid = cells * GRID_ARRAYS * 8
     walls = cells * 4 + fit_memory(cells, w, h)  # after the cones: the float32 log-odds
-    return int(blocks + max(grid, walls))
+    return int(blocks + max(grid, walls) + tangent_memory(w, h, params))
+
+
+def tangent_memory(width: float, height: float, params: MappingParams) -> int:
+    """Bytes of the wall model's tangent-line accumulator (:mod:`ogm.wall_model`, which
+    runs for both models: it labels the echoes) on a map of ``width`` x ``height`` m:
+    int64 cells of ``wall_angle_step`` x ``wall_range_step`` over every normal angle
+    and a range of twice the data's half-diagonal plus ``z_max``, twice (the counts and
+    one update's bincount)."""
+    n_phi = 2 * math.pi / params.wall_angle_step
+    n_rho = 2 * (0.5 * math.hypot(width, height) + params.z_max) / params.wall_range_step + 2
+    return int(2 * 8 * n_phi * n_rho)

@@ -1,4 +1,4 @@
-"""Echo labels: what each echo of the table is taken to be (docs/mapping.md, "Echo labels").
+"""Echo labels: what each echo of the table is taken to be (docs/mapping.md, section 2b).
 
 The map's echo table carries one ``label`` per echo (int8). The labels come from the
 data alone (ranges, directions, believed poses, amplitudes):

@@ -145,11 +145,7 @@ def grid_for(ds: Dataset, echoes: EchoTable, params: MappingParams) -> GridSpec:
     if params.extent is None:
         # snap the origin to the resolution so maps of one plate share cell boundaries
         x0, y0 = math.floor(x0 / res) * res, math.floor(y0 / res) * res
-    n_cells = (x1 - x0) * (y1 - y0) / res**2
-    if n_cells > 4e8:
-        raise MappingInputError(
-            f"grid of {n_cells:.3g} cells is too large; give a coarser 'resolution' or an 'extent'"
-        )
+    _check_cells(x0, y0, x1, y1, res)
     return GridSpec.covering(x0, y0, x1, y1, res)
 
 
@@ -367,7 +363,7 @@ def _edge_units(ds: Dataset, p: MappingParams) -> bool:
     """Whether the echo amplitudes are re a free edge's echo: normalised to the dataset's
     ``reference`` or to a given ``reference_value`` (:func:`ogm.echoes.reference_level`),
     not to each A-scan's direct signal."""
-    if p.normalise_to == "value" or p.reference_value is not None:
+    if p.normalise_to == "value" or (p.reference_value is not None and p.normalise_to == "auto"):
         return True
     return p.normalise_to in ("auto", "reference") and ds.reference is not None
 
@@ -390,10 +386,25 @@ def _wall_grid(
     gx, gy = _generator_positions(ds)
     xs = np.concatenate([gx, segments[:, 0], segments[:, 2], points[:, 0]])
     ys = np.concatenate([gy, segments[:, 1], segments[:, 3], points[:, 1]])
+    # at most the generators' box grown by z_max (the budget's, ogm.budget): a corner's
+    # reach or a point's fit may go a little beyond the echoes
+    reach = params.z_max
+    xs = np.clip(xs, gx.min() - reach, gx.max() + reach)
+    ys = np.clip(ys, gy.min() - reach, gy.max() + reach)
     m = params.margin
     x0 = math.floor((float(xs.min()) - m) / res) * res
     y0 = math.floor((float(ys.min()) - m) / res) * res
-    return GridSpec.covering(x0, y0, float(xs.max()) + m, float(ys.max()) + m, res)
+    x1, y1 = float(xs.max()) + m, float(ys.max()) + m
+    _check_cells(x0, y0, x1, y1, res)
+    return GridSpec.covering(x0, y0, x1, y1, res)
+
+
+def _check_cells(x0: float, y0: float, x1: float, y1: float, res: float) -> None:
+    n_cells = (x1 - x0) * (y1 - y0) / res**2
+    if n_cells > 4e8:
+        raise MappingInputError(
+            f"grid of {n_cells:.3g} cells is too large; give a coarser 'resolution' or an 'extent'"
+        )
 
 
 def _wall_log_odds(
@@ -407,8 +418,19 @@ def _wall_log_odds(
     support = np.asarray([w.support.size for w in walls], dtype=np.int64)
     occ = paint_walls(grid.shape, grid.origin, grid.resolution, segments, support, params)
     evidence = np.where(occ > 0, np.float32(params.shadow_evidence), np.float32(0))
-    log_odds = grid.zeros(params.l0)
-    n = apply_cones_to_grid(log_odds, grid, cones, params, evidence=evidence, occupied=False)
+    l0 = params.l0
+    free = params
+    if l0 != 0.0:
+        # the free pass about a prior of 0 (bounds shifted by l0), l0 added after: the
+        # kernel's occupied bands (here of zero weight) would otherwise take l0 off
+        # every echo's arc (Algorithm 1 adds "inc - l0" there)
+        free = dataclasses.replace(
+            params, p_prior=0.5, clamp_min=params.clamp_min - l0, clamp_max=params.clamp_max - l0
+        )
+    log_odds = grid.zeros(0.0 if l0 != 0.0 else l0)
+    n = apply_cones_to_grid(log_odds, grid, cones, free, evidence=evidence, occupied=False)
+    if l0 != 0.0:
+        log_odds += np.float32(l0)
     np.clip(log_odds + occ, params.clamp_min, params.clamp_max, out=log_odds)
     return log_odds, n + int(np.count_nonzero(occ))
 
@@ -431,7 +453,11 @@ def map_file(
     from .rosmap import write_ros_map
 
     ds = read_dataset(dataset_path)
-    m = build_map(ds, params or MappingParams.from_dataset(ds, model=model))
+    if params is None:
+        params = MappingParams.from_dataset(ds, model=model)
+    elif model is not None:
+        params = dataclasses.replace(params, model=model)
+    m = build_map(ds, params)
     write_map(m, map_path)
     if png is not None:
         write_png(m, png)

@@ -282,16 +282,32 @@ class _Accumulator:
     ) -> None:  # fmt: skip
         self.dphi, self.drho = p.wall_angle_step, p.wall_range_step
         self.nphi = int(round(2 * math.pi / self.dphi))
+        # rho bins of the world frame: k drho - rho_max
         self.rho_max = float(np.max(np.hypot(px, py) + z, initial=0.0)) + 0.01
-        self.nrho = int(2 * self.rho_max / self.drho) + 2
         half = int(math.ceil(beta / self.dphi))
         centre = np.round(np.remainder(th, 2 * math.pi) / self.dphi).astype(np.int64)
         self.phi_bin = (centre[:, None] + np.arange(-half, half + 1)[None, :]) % self.nphi
         phi = np.asarray(self.phi_bin * self.dphi, dtype=np.float64)
         self.inside = _angle_diff(phi, th[:, None]) <= beta
         rho = px[:, None] * np.cos(phi) + py[:, None] * np.sin(phi) + z[:, None]
-        self.rho_bin = np.round((rho + self.rho_max) / self.drho).astype(np.int64)
-
+        rho_bin = np.round((rho + self.rho_max) / self.drho).astype(np.int64)
+        # each angle's row holds only the rho bins the data can reach: about the
+        # generators' centre c, rho - n . c lies within +-(max |p - c| + z). The row is
+        # shifted by a whole number of bins, so the cells and their order are the world
+        # frame's, and the accumulator's size does not grow with the distance from the
+        # world origin (site coordinates)
+        cx, cy = (float(np.mean(px)), float(np.mean(py))) if px.size else (0.0, 0.0)
+        reach = float(np.max(np.hypot(px - cx, py - cy) + z, initial=0.0))
+        pad = int(math.ceil(reach / self.drho)) + 2
+        rows = np.arange(self.nphi) * self.dphi
+        self.shift = (
+            np.floor((cx * np.cos(rows) + cy * np.sin(rows) + self.rho_max) / self.drho).astype(
+                np.int64
+            )
+            - pad
+        )
+        self.nrho = 2 * pad + 2
+        self.rho_bin = rho_bin - self.shift[self.phi_bin]
         self.alive = np.zeros(px.size, dtype=bool)
         self.acc = np.zeros(self.nphi * self.nrho, dtype=np.int64)
 
@@ -316,7 +332,11 @@ class _Accumulator:
         self.alive = alive.copy()
         b = int(np.argmax(self.acc))
         ip, ir = divmod(b, self.nrho)
-        return float(self.acc[b]), ip * self.dphi, ir * self.drho - self.rho_max
+        return (
+            float(self.acc[b]),
+            ip * self.dphi,
+            (ir + int(self.shift[ip])) * self.drho - self.rho_max,
+        )
 
 
 @dataclass
@@ -428,8 +448,23 @@ def _expected(
     return int(sees.sum())
 
 
-def _candidates(echoes: EchoTable, labels: NDArray[np.int8], z_ref: float) -> _Echoes:
-    rows = np.flatnonzero(labels == lab.UNEXPLAINED)
+def _check_finite(echoes: EchoTable) -> None:
+    """Refuse an echo table with a non-finite or non-positive range, or a non-finite
+    amplitude or position (one line naming the column)."""
+    from .errors import MappingInputError
+
+    for name in ("range", "amplitude", "x", "y", "theta"):
+        col = getattr(echoes, name)
+        if not np.all(np.isfinite(col)):
+            raise MappingInputError(f"echo table column {name!r} holds NaN or Inf")
+    if np.any(echoes.range <= 0):
+        raise MappingInputError("echo table column 'range' must be positive (m)")
+
+
+def _candidates(echoes: EchoTable, labels: NDArray[np.int8], z_ref: float, z_max: float) -> _Echoes:
+    """The first-order candidates (labels :data:`~ogm.echo_labels.UNEXPLAINED`) nearer
+    than ``z_max`` (m), with range-compensated amplitudes (``z_ref`` m)."""
+    rows = np.flatnonzero((labels == lab.UNEXPLAINED) & (echoes.range < z_max))
     z = echoes.range[rows]
     return _Echoes(
         rows=rows, px=echoes.x[rows], py=echoes.y[rows], th=echoes.theta[rows], z=z,
@@ -452,7 +487,8 @@ def extract_walls(
     labels = lab.label_multiples(echoes, p.multiple_tolerance, p.z_max)
     assert p.group_velocity is not None
     labels = lab.label_converted(echoes, labels, p.group_velocity)
-    e = _candidates(echoes, labels, z_ref)
+    _check_finite(echoes)
+    e = _candidates(echoes, labels, z_ref, p.z_max)
     alive = np.ones(e.rows.size, dtype=bool)
     acc = _Accumulator(e.px, e.py, e.th, e.z, beta, p) if e.rows.size else None
     walls: list[Wall] = []
@@ -647,8 +683,9 @@ def _corner(w: Wall, v: Wall, reach: float) -> float | None:
 
 def close_corners(walls: list[Wall], reach: float) -> NDArray[np.float64]:
     """Segments (n, 4) m ``x0, y0, x1, y1`` of the walls: each open end carried to the
-    nearest other wall it meets within ``reach`` (m) beyond its span (a corner), else
-    to its footprint extension; closed ends stay at their last strong foot."""
+    nearest other wall it meets within ``reach`` (m) beyond its span, or up to
+    ``CORNER_SLACK`` inside it but on the end's own half (a corner), else to its
+    footprint extension; closed ends stay at their last strong foot."""
     out = np.empty((len(walls), 4), dtype=np.float64)
     for i, w in enumerate(walls):
         e0, e1 = w.s0 - w.reach0, w.s1 + w.reach1
@@ -658,18 +695,21 @@ def close_corners(walls: list[Wall], reach: float) -> NDArray[np.float64]:
             s = None if i == j else _corner(w, v, reach)
             if s is None:
                 continue
+            mid = 0.5 * (w.s0 + w.s1)  # an end's corner lies on its own half
             if (
                 w.open1
-                and w.s1 - CORNER_SLACK <= s <= w.s1 + reach
+                and max(w.s1 - CORNER_SLACK, mid) < s <= w.s1 + reach
                 and (best1 is None or s < best1)
             ):
                 best1 = s
             if (
                 w.open0
-                and w.s0 - reach <= s <= w.s0 + CORNER_SLACK
+                and w.s0 - reach <= s < min(w.s0 + CORNER_SLACK, mid)
                 and (best0 is None or s > best0)
             ):
                 best0 = s
+        if best0 is not None and best1 is not None and not best0 < best1:
+            best0 = best1 = None  # one crossing for both ends: it is not two corners
         e0 = e0 if best0 is None else best0
         e1 = e1 if best1 is None else best1
         out[i, :2], out[i, 2:] = w.point(e0), w.point(e1)
@@ -682,9 +722,11 @@ def paint_walls(
 ) -> NDArray[np.float32]:  # fmt: skip
     """Occupied log-odds (float32 grid of ``shape``): ``l_occ`` times the wall's echoes
     (at most ``MAX_HITS``) in every cell whose centre lies within ``wall_band / 2`` of
-    a segment (the larger where walls overlap)."""
+    a segment, or within half a cell diagonal on grids coarser than the band (so that
+    every cell the segment crosses is painted); the larger where walls overlap."""
     occ = np.zeros(shape, dtype=np.float32)
-    half, res = 0.5 * p.wall_band, resolution
+    res = resolution
+    half = max(0.5 * p.wall_band, 0.5 * math.sqrt(2.0) * res)  # every cell it crosses
     ox, oy = origin
     for (x0, y0, x1, y1), n in zip(segments, support, strict=True):
         c0 = max(0, int((min(x0, x1) - half - ox) / res))

@@ -63,7 +63,28 @@ def _wall_column(name: str, data: Any) -> Callable[[h5py.File], None]:
     return fn
 
 
+def _label(value: int, dtype: Any) -> Callable[[h5py.File], None]:
+    def fn(f: h5py.File) -> None:
+        n = f["echoes"]["range"].shape[0]
+        del f["echoes"]["label"]
+        f["echoes"]["label"] = np.full(n, value, dtype=dtype)
+
+    return fn
+
+
+def _echoes_as(data: Any) -> Callable[[h5py.File], None]:
+    def fn(f: h5py.File) -> None:
+        del f["echoes"]
+        f["echoes"] = data
+
+    return fn
+
+
 CASES: list[tuple[str, Callable[[h5py.File], None], str]] = [
+    ("echoes-scalar", _echoes_as(1.0), "'echoes' must be a group"),
+    ("echoes-2d", _echoes_as(np.zeros((2, 2))), "'echoes' must be a group"),
+    ("label-out-of-int8", _label(300, np.int16), "'label'.*int8"),
+    ("label-below-minus-one", _label(-5, np.int8), "'label'.*-1"),
     ("version-text", _set_root("format_version", "1"), "format_version"),
     ("version-1.5", _set_root("format_version", 1.5), "format_version"),
     ("origin-shape", _set_grid("origin", np.zeros(3)), "origin"),

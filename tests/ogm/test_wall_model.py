@@ -145,8 +145,9 @@ def test_simultaneous_peaks_are_one_echo_on_each_side() -> None:
         assert g[1] == pytest.approx(z, abs=1e-3)
 
 
-def test_cone_model_ignores_the_labels_and_two_sided(rect_map) -> None:
-    """--model cone resolves two_sided to False (its echoes as before) and labels too."""
+def test_cone_model_has_labels_but_no_two_sided_echoes(rect_map) -> None:
+    """--model cone resolves two_sided to False (its echoes as before); its echoes carry
+    the wall model's labels all the same."""
     ds, _ = rect_map
     p = MappingParams.from_dataset(ds, model="cone").resolved(ds)
     assert p.two_sided is False
@@ -214,3 +215,58 @@ def test_forward_model_removes_a_wall_the_beams_pass_through(rect_map) -> None:
     assert kept == [top]
     assert labels[1] == lab.UNEXPLAINED and labels[2] == lab.UNEXPLAINED and labels[0] == 0
     assert forward_refine([top], [top], beams, labels, p) == [top]
+
+
+def test_echoes_beyond_z_max_make_no_wall(rect_map) -> None:
+    """z_max = 0.5 m: the top edge (0.7 m ahead) and the left/right edges beyond 0.5 m
+    are not trusted; every wall foot lies within z_max of a generator."""
+    ds, _ = rect_map
+    m = ogm.build_map(ds, MappingParams.from_dataset(ds, z_max=0.5))
+    far = m.echoes.range >= 0.5
+    assert far.any() and not np.any(m.echoes.label[far] == lab.WALL)
+    for _, y0, _, y1 in m.walls.segments:
+        assert abs(y0 - 1.0) > 0.01 and abs(y1 - 1.0) > 0.01  # not the top edge
+
+
+def test_coarse_grid_paints_the_walls(rect_map) -> None:
+    """At 5 mm cells (wider than the 3 mm band) every cell a wall crosses is painted."""
+    ds, fine = rect_map
+    m = ogm.build_map(ds, MappingParams.from_dataset(ds, resolution=0.005))
+    occ, _ = occupancy_masks(m.log_odds)
+    length = sum(math.hypot(x1 - x0, y1 - y0) for x0, y0, x1, y1 in m.walls.segments)
+    assert occ.sum() >= 0.9 * length / 0.005
+    assert np.allclose(m.walls.segments, fine.walls.segments, atol=0.003)
+
+
+def test_far_from_the_origin_gives_the_same_walls(rect_map, tmp_path) -> None:
+    """The same plate and path 2 km away (site coordinates): the walls are the same,
+    shifted (the accumulator works about the generators' centre, so its size does not
+    grow with the distance from the origin)."""
+    _, m = rect_map
+    shift = 2000.0
+    xs = np.arange(0.2, 0.9001, 0.02) + shift
+    poses = np.column_stack([xs, np.full(xs.size, 0.3), np.zeros(xs.size)])
+    x0, y0, x1, y1 = RECT
+    path = synth.write_dataset(
+        tmp_path / "far.h5", poses, rect=(x0 + shift, y0, x1 + shift, y1),
+        arrangements=(0.0, math.pi / 2), duration=1.6e-3,
+    )  # fmt: skip
+    ds = ogm.read_dataset(path)
+    far = ogm.build_map(ds, MappingParams.from_dataset(ds))
+    got = far.walls.segments - np.array([shift, 0.0, shift, 0.0])
+    assert got.shape == m.walls.segments.shape
+    assert np.allclose(got, m.walls.segments, atol=1e-3)  # head-on walls: float ties
+
+
+def test_a_prior_other_than_one_half_leaves_unseen_cells_at_it(rect_map) -> None:
+    """p_prior = 0.6 (l0 = 0.405): cells no cone reaches stay at l0 (no echo's arc takes
+    l0 off them), and free cells away from the clamp are those of p_prior 0.5 plus l0."""
+    ds, half = rect_map
+    m = ogm.build_map(ds, MappingParams.from_dataset(ds, p_prior=0.6))
+    l0 = math.log(0.6 / 0.4)
+    untouched = half.log_odds == 0.0
+    assert untouched.sum() > 100
+    assert np.allclose(m.log_odds[untouched], l0, atol=1e-6)
+    free = (half.log_odds < -0.5) & (half.log_odds > -1.5)  # free, not at the clamp
+    assert free.sum() > 1000
+    assert np.allclose(m.log_odds[free], half.log_odds[free] + l0, atol=1e-5)
