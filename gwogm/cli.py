@@ -46,6 +46,7 @@ _GROUPS = (
     "gwogm.score_cmds",
     "gwogm.run_cmds",
     "gwogm.validate_cmds",
+    "gwogm.suite_cmds",
 )
 
 

@@ -1,0 +1,190 @@
+"""The benchmark suite harness (eval.suite, gwogm suite; issue 17 items 2-4).
+
+A two-plate manifest of small generated plates (11 and 21 poses) keeps it fast. Outside
+truths: a map made by rasterising the true reflectors (eval.map_scores.rasterise_segments
+on the dataset's truth) must score F1 = precision = recall = 1 by the definitions of
+docs/evaluation.md, a map with no occupied cell recall 0; the datasets' SHA-256 for
+bit-identical output; gwogm's own ``wall`` mapper for the user's python: mapper that
+calls it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from eval import suite as S
+from gwcore.hashing import sha256_file
+
+#: Two small plates of generator v1: a 0-hole 0-weld T shape and a convex plate.
+SEEDS = (100053, 100018)
+
+
+def _manifest(folder: Path) -> Path:
+    p = folder / "tiny-suite-v1.toml"
+    p.write_text(
+        'id = "tiny-suite-v1"\ngenerator_version = 1\n'
+        f"[splits]\nsmoke = [{SEEDS[0]}, {SEEDS[1]}]\none = [{SEEDS[0]}]\n",
+        encoding="utf-8",
+    )
+    return p
+
+
+@pytest.fixture(scope="module")
+def suite_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    root = tmp_path_factory.mktemp("suite")
+    out = root / "smoke"
+    S.generate_suite(_manifest(root), "smoke", out, workers=2, progress=False)
+    return out
+
+
+def test_shipped_manifest_loads_with_its_split_sizes() -> None:
+    s = S.load_suite("gwogm-suite-v1")
+    assert {k: len(v) for k, v in s.splits.items()} == {"smoke": 5, "dev": 20, "test": 50}
+    seeds = [x for v in s.splits.values() for x in v]
+    assert len(seeds) == len(set(seeds))  # no plate in two splits
+    with pytest.raises(S.EvalInputError, match="no split"):
+        S.generate_suite("gwogm-suite-v1", "nope", "unused", progress=False)
+
+
+def test_index_lists_every_plate_with_hashes(suite_dir: Path) -> None:
+    idx = S.read_index(suite_dir)
+    assert idx["complete"] and [e["seed"] for e in idx["plates"]] == list(SEEDS)
+    for e in idx["plates"]:
+        assert sha256_file(suite_dir / e["dataset"]) == e["dataset_sha256"]
+        text = (suite_dir / e["scenario"]).read_text(encoding="utf-8")
+        import hashlib
+
+        assert hashlib.sha256(text.encode()).hexdigest() == e["scenario_sha256"]
+        assert e["features"]["outline"] in ("t-shape", "convex")
+
+
+def test_outputs_do_not_depend_on_workers_and_resume_skips(suite_dir: Path, tmp_path: Path) -> None:
+    one = tmp_path / "one"
+    S.generate_suite(_manifest(tmp_path), "smoke", one, workers=1, progress=False)
+    for name in ["index.json"] + [f"{S.plate_id(s)}.h5" for s in SEEDS]:
+        assert sha256_file(one / name) == sha256_file(suite_dir / name), name
+    # resume: an intact plate is not simulated again, a damaged one is
+    h5 = [one / f"{S.plate_id(s)}.h5" for s in SEEDS]
+    before = h5[0].stat().st_mtime_ns
+    with open(h5[1], "r+b") as f:
+        f.seek(-8, 2)
+        f.write(b"garbage!")
+    S.generate_suite(_manifest(tmp_path), "smoke", one, workers=1, progress=False)
+    assert h5[0].stat().st_mtime_ns == before
+    assert sha256_file(h5[1]) == sha256_file(suite_dir / h5[1].name)
+    with pytest.raises(S.EvalInputError, match="holds split"):
+        S.generate_suite(_manifest(tmp_path), "one", one, workers=1, progress=False)
+
+
+def _write_map(dataset: Path, path: Path, occupied: bool) -> None:
+    """A 2 mm map over the plate: the rasterised true reflectors (log-odds +5) or
+    nothing (all 0 = unknown)."""
+    import ogm
+    from eval.map_scores import Grid, rasterise_segments
+    from eval.truth import truth_from_dataset
+    from gwcore.map_file import ECHO_DTYPES, MapContent, write_map_content
+
+    ds = ogm.read_dataset(dataset)
+    truth = truth_from_dataset(ds)
+    seg = truth.segments
+    lo = np.minimum(seg[:, :2], seg[:, 2:]).min(axis=0) - 0.05
+    hi = np.maximum(seg[:, :2], seg[:, 2:]).max(axis=0) + 0.05
+    res = 0.002
+    shape = (int(np.ceil((hi[1] - lo[1]) / res)), int(np.ceil((hi[0] - lo[0]) / res)))
+    grid = Grid((float(lo[0]), float(lo[1])), res, shape)
+    log_odds = np.zeros(shape, dtype=np.float32)
+    if occupied:
+        log_odds[rasterise_segments(seg, grid)] = 5.0
+    echoes = {k: np.zeros(0, dtype=dt) for k, dt in ECHO_DTYPES.items()}
+    write_map_content(
+        MapContent(log_odds, grid.origin, res, echoes, {}, str(dataset), sha256_file(dataset)),
+        path,
+    )
+
+
+def test_perfect_map_scores_one_blank_zero_missing_fails(suite_dir: Path, tmp_path: Path) -> None:
+    maps = tmp_path / "maps"
+    maps.mkdir()
+    first, second = (S.plate_id(s) for s in SEEDS)
+    _write_map(suite_dir / f"{first}.h5", maps / f"{first}.h5", occupied=True)
+    res = S.score_suite(suite_dir, maps, mapper="truth")
+    ok, missing = res.rows
+    assert ok["status"] == "ok"
+    assert ok["f1"] == pytest.approx(1.0) and ok["precision"] == pytest.approx(1.0)
+    assert ok["recall_outer"] == pytest.approx(1.0)
+    assert missing["status"] == "failed: no map" and missing["f1"] == 0.0
+    summary = S.summarise(res)
+    assert summary["failures"] == 1 and summary["f1"]["median"] == pytest.approx(0.5)
+    _write_map(suite_dir / f"{first}.h5", maps / f"{first}.h5", occupied=False)
+    blank = S.score_suite(suite_dir, maps, mapper="blank").rows[0]
+    assert blank["status"] == "ok" and blank["f1"] == 0.0 and blank["recall"] == 0.0
+
+
+def test_python_mapper_is_run_and_scored(
+    suite_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    (tmp_path / "my_mapper.py").write_text(
+        "import ogm\n\n\n"
+        "def wall(dataset_path, map_path):\n"
+        "    ogm.map_file(dataset_path, map_path, model='wall')\n\n\n"
+        "def broken(dataset_path, map_path):\n"
+        "    raise RuntimeError('nope')\n",
+        encoding="utf-8",
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    name, _ = S.resolve_mapper("python:my_mapper:wall")
+    assert name == "my_mapper.wall"
+    maps = tmp_path / "maps-user"
+    status = S.run_mapper(suite_dir, "python:my_mapper:wall", maps, progress=False)
+    user = S.score_suite(suite_dir, maps, mapper=name, errors=status)
+    ref_maps = tmp_path / "maps-wall"
+    S.run_mapper(suite_dir, "wall", ref_maps, progress=False)
+    ref = S.score_suite(suite_dir, ref_maps, mapper="wall")
+    for a, b in zip(user.rows, ref.rows, strict=True):  # the same maps, the same scores
+        assert a["status"] == b["status"] == "ok"
+        assert a["f1"] == b["f1"] and 0 < a["f1"] <= 1
+    bad = tmp_path / "maps-bad"
+    status = S.run_mapper(suite_dir, "python:my_mapper:broken", bad, progress=False)
+    rows = S.score_suite(suite_dir, bad, mapper="broken", errors=status).rows
+    assert all(r["status"] == "failed: RuntimeError: nope" for r in rows)
+    out = S.write_leaderboard([user, ref], tmp_path / "board")
+    doc = json.loads(out["json"].read_text(encoding="utf-8"))
+    assert [m["mapper"] for m in doc["mappers"]] == ["my_mapper.wall", "wall"]
+    assert "| wall | 2 | 0 |" in out["md"].read_text(encoding="utf-8")
+    assert out["png"].stat().st_size > 0
+    assert len(out["csv"].read_text(encoding="utf-8").splitlines()) == 1 + 2 * len(SEEDS)
+    # the table grows: a second call with another mapper keeps the first ones
+    S.write_leaderboard([S.MapperResult("x", rows)], tmp_path / "board")
+    doc = json.loads(out["json"].read_text(encoding="utf-8"))
+    assert [m["mapper"] for m in doc["mappers"]] == ["my_mapper.wall", "wall", "x"]
+    assert doc["mappers"][2]["failures"] == 2 and not math.isnan(doc["mappers"][2]["f1"]["median"])
+
+
+def test_bad_mapper_specs_are_refused() -> None:
+    for spec in ("nope", "python:", "python:json", "python:json:no_such", "python:no_mod_x:f"):
+        with pytest.raises(S.EvalInputError):
+            S.resolve_mapper(spec)
+
+
+def test_cli_exit_codes_and_score_of_an_empty_map_folder(
+    suite_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from gwogm.cli import main
+
+    assert main(["suite", "generate", "no-such-suite", "--split", "dev", "-o", "x"]) == 2
+    assert main(["suite", "run", str(suite_dir), "--mapper", "bogus"]) == 2
+    assert main(["suite", "score", str(suite_dir), "--maps", str(tmp_path / "none")]) == 2
+    assert main(["suite", "score", str(tmp_path), "--maps", str(tmp_path)]) == 2  # no index
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 4 and all(e.startswith("gwogm: error: ") for e in err)
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    board = tmp_path / "board"
+    assert main(["suite", "score", str(suite_dir), "--maps", str(empty), "-o", str(board)]) == 0
+    doc = json.loads((board / "leaderboard.json").read_text(encoding="utf-8"))
+    assert doc["mappers"][0]["failures"] == len(SEEDS)  # a missing map is a failure
