@@ -261,6 +261,12 @@ def _pool_results(
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)
             for f in finished:
                 yield f.result()
+    except BaseException:
+        # an interrupt or a failed plate: stop the workers now (a half-written dataset
+        # stays as its resumable .part) rather than wait for their plates to finish
+        for proc in list(getattr(pool, "_processes", {}).values()):
+            proc.terminate()
+        raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
 

@@ -188,3 +188,28 @@ def test_cli_exit_codes_and_score_of_an_empty_map_folder(
     assert main(["suite", "score", str(suite_dir), "--maps", str(empty), "-o", str(board)]) == 0
     doc = json.loads((board / "leaderboard.json").read_text(encoding="utf-8"))
     assert doc["mappers"][0]["failures"] == len(SEEDS)  # a missing map is a failure
+
+
+def test_the_documented_mapper_example_runs(
+    suite_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """docs/suite.md's ten-line mapper, taken from the page, runs and scores."""
+    text = (Path(__file__).parents[2] / "docs" / "suite.md").read_text(encoding="utf-8")
+    code = text.split("## Your own mapper", 1)[1].split("```python\n", 1)[1].split("```", 1)[0]
+    assert len(code.strip().splitlines()) <= 10
+    (tmp_path / "doc_mapper.py").write_text(code, encoding="utf-8")  # a fresh module name
+    monkeypatch.syspath_prepend(str(tmp_path))
+    maps = tmp_path / "maps"
+    status = S.run_mapper(suite_dir, "python:doc_mapper:map_plate", maps, progress=False)
+    rows = S.score_suite(suite_dir, maps, mapper="doc", errors=status).rows
+    assert all(r["status"] == "ok" and 0 < r["f1"] <= 1 for r in rows)
+
+
+def test_dask_executor_gives_the_same_files(suite_dir: Path, tmp_path: Path) -> None:
+    """Whole plates as dask tasks on a 2-worker LocalCluster: the same bytes as the
+    process pool (the fixture's run)."""
+    pytest.importorskip("distributed")
+    out = tmp_path / "dask"
+    S.generate_suite(_manifest(tmp_path), "smoke", out, workers=2, executor="dask", progress=False)
+    for name in ["index.json"] + [f"{S.plate_id(s)}.h5" for s in SEEDS]:
+        assert sha256_file(out / name) == sha256_file(suite_dir / name), name
