@@ -147,8 +147,12 @@ def _write_text(path: Path, text: str) -> None:
 
 
 def _simulate_plate(job: tuple[int, str]) -> dict[str, Any]:
-    """Generate plate ``seed`` and simulate it (one process, resumable) into ``folder``;
-    its index entry. Module level: run in pool workers and on dask."""
+    """Generate plate ``seed`` and simulate it (one process) into ``folder``; its index
+    entry. Module level: run in pool workers and on dask.
+
+    A ``.part`` left by a kill is started afresh, not resumed: gwsim's resume gives the
+    same content but not the same file bytes, and the index promises the bytes (a plate
+    is a minute at most; the lock on the ``.part`` still refuses a concurrent run)."""
     from gwsim import simulate_dataset
     from scenarios.generate import generate
 
@@ -158,7 +162,7 @@ def _simulate_plate(job: tuple[int, str]) -> dict[str, Any]:
     name = plate.scenario.id
     _write_text(out / f"{name}.toml", plate.toml)
     path = simulate_dataset(
-        plate.scenario, out / f"{name}.h5", seed=seed, workers=1, resume=True, progress=False
+        plate.scenario, out / f"{name}.h5", seed=seed, workers=1, resume=False, progress=False
     )
     return {
         "plate": name,
@@ -263,7 +267,7 @@ def _pool_results(
                 yield f.result()
     except BaseException:
         # an interrupt or a failed plate: stop the workers now (a half-written dataset
-        # stays as its resumable .part) rather than wait for their plates to finish
+        # stays as a .part, redone by the next run) rather than wait for their plates
         for proc in list(getattr(pool, "_processes", {}).values()):
             proc.terminate()
         raise
@@ -285,8 +289,9 @@ def generate_suite(
     per plate) and write ``folder/index.json``; returns the index path.
 
     Plates already in the index with the same scenario hash and an intact dataset
-    (sha256) are skipped, and a dataset left half-written by a kill is resumed, so
-    running the command again after an interrupt finishes the work. ``workers`` plates
+    (sha256) are skipped, and a plate left half-written by a kill is simulated again,
+    so running the command again after an interrupt finishes the work with the same
+    bytes as an uninterrupted run. ``workers`` plates
     run at once, each simulated by one process, so the files do not depend on it.
     ``executor="dask"`` sends the plates to a dask cluster (``scheduler``: its address;
     none starts a LocalCluster of ``workers``).

@@ -77,6 +77,11 @@ def test_outputs_do_not_depend_on_workers_and_resume_skips(suite_dir: Path, tmp_
     S.generate_suite(_manifest(tmp_path), "smoke", one, workers=1, progress=False)
     assert h5[0].stat().st_mtime_ns == before
     assert sha256_file(h5[1]) == sha256_file(suite_dir / h5[1].name)
+    # a plate killed mid-way (its .part left, no index entry) is redone, same bytes
+    h5[1].rename(h5[1].with_name(h5[1].name + ".part"))
+    S.generate_suite(_manifest(tmp_path), "smoke", one, workers=1, progress=False)
+    assert sha256_file(h5[1]) == sha256_file(suite_dir / h5[1].name)
+    assert not h5[1].with_name(h5[1].name + ".part").exists()
     with pytest.raises(S.EvalInputError, match="holds split"):
         S.generate_suite(_manifest(tmp_path), "one", one, workers=1, progress=False)
 
