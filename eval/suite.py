@@ -3,10 +3,10 @@
 A suite is a manifest shipped in ``scenarios/suites/NAME.toml``: a generator version and
 a list of plate seeds per split. :func:`generate_suite` simulates one dataset per plate
 into a folder with an ``index.json``; :func:`run_mapper` maps every dataset with a
-mapper (``cone``, ``wall`` or ``python:module:function``); :func:`score_suite` scores
-the map files it finds against the datasets' truth (a plate without a map is a
-failure); :func:`write_leaderboard` writes the table (Markdown, JSON, per-plate CSV)
-and the box-plot figure.
+mapper (``cone``, ``wall``, ``python:module:function`` or ``cmd:COMMAND``);
+:func:`score_suite` scores the map files it finds against the datasets' truth (a plate
+without a map is a failure); :func:`write_leaderboard` writes the table (Markdown, JSON,
+per-plate CSV) and the box-plot figure.
 
 A failed plate (no map, an unreadable map, a mapper that raised) counts with F1,
 precision, recall and every per-feature recall 0, and is counted in ``failures``; its
@@ -51,6 +51,7 @@ __all__ = [
     "load_suite",
     "generate_suite",
     "read_index",
+    "complete_index",
     "resolve_mapper",
     "run_mapper",
     "score_suite",
@@ -201,6 +202,18 @@ def read_index(folder: str | os.PathLike[str]) -> dict[str, Any]:
     return doc
 
 
+def complete_index(folder: str | os.PathLike[str]) -> dict[str, Any]:
+    """:func:`read_index`, refusing a suite whose generation has not finished (a table
+    over part of a split would pass for the split)."""
+    doc = read_index(folder)
+    if not doc.get("complete"):
+        raise EvalInputError(
+            f"{folder}: {len(doc.get('plates', []))} of {doc.get('n_plates')} plates; "
+            f"finish it with gwogm suite generate {doc.get('suite')} --split {doc.get('split')}"
+        )
+    return doc
+
+
 def _index_doc(suite: Suite, split: str, entries: dict[int, dict[str, Any]]) -> dict[str, Any]:
     seeds = _seeds(suite, split)
     return {
@@ -339,11 +352,24 @@ def _ogm_mapper(model: str) -> Callable[[str, str], Any]:
     return run
 
 
+def _cmd_mapper(template: str) -> Callable[[str, str], Any]:
+    def run(dataset_path: str, map_path: str) -> None:
+        import shlex
+        import subprocess
+
+        argv = [a.format(dataset=dataset_path, map=map_path) for a in shlex.split(template)]
+        subprocess.run(argv, check=True, stdin=subprocess.DEVNULL, capture_output=True)
+
+    return run
+
+
 def resolve_mapper(spec: str) -> tuple[str, Callable[[str, str], Any]]:
     """``(name, f)`` for a mapper spec; ``f(dataset_path, map_path)`` writes a map file.
 
     ``cone`` and ``wall`` are ogm's inverse sensor models (``ogm.map_file(...,
-    model=...)``); ``python:module:function`` imports ``module`` and calls ``function``.
+    model=...)``); ``python:module:function`` imports ``module`` and calls ``function``;
+    ``cmd:COMMAND`` runs COMMAND (split as a shell would, no shell) with ``{dataset}`` and
+    ``{map}`` replaced by the paths, a non-zero exit being a failure.
 
     Raises
     ------
@@ -365,8 +391,15 @@ def resolve_mapper(spec: str) -> tuple[str, Callable[[str, str], Any]]:
         if not callable(f):
             raise EvalInputError(f"--mapper {spec!r}: {module} has no callable {func}")
         return re.sub(r"[^A-Za-z0-9_.-]", "_", f"{module}.{func}"), f
+    if spec.startswith("cmd:"):
+        template = spec[4:]
+        if "{dataset}" not in template or "{map}" not in template:
+            raise EvalInputError(f"--mapper {spec!r}: the command needs {{dataset}} and {{map}}")
+        words = template.split()
+        return "cmd-" + re.sub(r"[^A-Za-z0-9_.-]", "_", Path(words[0]).name), _cmd_mapper(template)
     raise EvalInputError(
-        f"--mapper {spec!r}: use {', '.join(SHIPPED_MAPPERS)} or python:module:function"
+        f"--mapper {spec!r}: use {', '.join(SHIPPED_MAPPERS)}, python:module:function or "
+        "cmd:COMMAND"
     )
 
 
@@ -396,7 +429,7 @@ def run_mapper(
     from tqdm import tqdm
 
     resolve_mapper(spec)  # fail before any work on a bad spec
-    index = read_index(folder)
+    index = complete_index(folder)
     out = Path(maps)
     out.mkdir(parents=True, exist_ok=True)
     jobs = [
@@ -462,7 +495,7 @@ def score_suite(
     with no map, an unreadable one, or an entry in ``errors`` is a failure."""
     from .scores import score_file
 
-    index = read_index(folder)
+    index = complete_index(folder)
     rows = []
     for e in index["plates"]:
         map_path = Path(maps) / f"{e['plate']}.h5"
@@ -556,13 +589,14 @@ def _plot(results: list[MapperResult], path: str) -> None:
     plt.close(fig)
 
 
-def _previous(json_path: Path, keep: set[str]) -> list[MapperResult]:
-    """Other mappers' results already in the leaderboard (the table grows per mapper)."""
+def _previous(json_path: Path, keep: set[str], title: str) -> list[MapperResult]:
+    """Other mappers' results already in the leaderboard of the same suite and split
+    (``title``): the table grows mapper by mapper."""
     if not json_path.is_file():
         return []
     try:
         doc = json.loads(json_path.read_text(encoding="utf-8"))
-        if doc.get("format") != LEADERBOARD_FORMAT:
+        if doc.get("format") != LEADERBOARD_FORMAT or doc.get("title") != title:
             return []
         return [
             MapperResult(
@@ -583,14 +617,14 @@ def write_leaderboard(
 ) -> dict[str, Path]:
     """Write ``leaderboard.md``, ``leaderboard.json``, ``plates.csv`` and
     ``leaderboard.png`` into ``out`` (each atomically); mappers already in
-    ``out/leaderboard.json`` and not in ``results`` are kept (the table grows mapper by
-    mapper)."""
+    ``out/leaderboard.json`` under the same ``title`` and not in ``results`` are kept (the
+    table grows mapper by mapper)."""
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     files = {"md": folder / "leaderboard.md", "json": folder / "leaderboard.json",
              "csv": folder / "plates.csv", "png": folder / "leaderboard.png"}  # fmt: skip
     target = files
-    allres = _previous(files["json"], {r.mapper for r in results}) + list(results)
+    allres = _previous(files["json"], {r.mapper for r in results}, title) + list(results)
     allres.sort(key=lambda r: r.mapper)
     summaries = [summarise(r) for r in allres]
     doc = {"format": LEADERBOARD_FORMAT, "title": title, "mappers": summaries,

@@ -71,9 +71,9 @@ def _leaderboard(results: list, out: Path, title: str) -> None:
 
 
 def _title(folder: Path) -> str:
-    from eval.suite import read_index
+    from eval.suite import complete_index
 
-    idx = read_index(folder)
+    idx = complete_index(folder)
     return f"{idx['suite']} / {idx['split']} ({len(idx['plates'])} plates)"
 
 
@@ -94,10 +94,10 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _score(args: argparse.Namespace) -> int:
-    from eval.suite import read_index, score_suite
+    from eval.suite import complete_index, score_suite
 
     folder = Path(args.suite)
-    read_index(folder)
+    complete_index(folder)
     maps = Path(args.maps)
     if not maps.is_dir():
         from eval.errors import EvalInputError
@@ -132,7 +132,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     r = ps.add_parser("run", help="map every plate with a mapper, score, write the leaderboard")
     r.add_argument("suite", metavar="DIR|SUITE", help="a suite folder, or a suite id with --split")
     r.add_argument("--mapper", action="append", required=True, metavar="SPEC",
-                   help="cone, wall or python:module:function (repeatable)")  # fmt: skip
+                   help="cone, wall, python:module:function or 'cmd:COMMAND {dataset} {map}' "
+                   "(repeatable)")  # fmt: skip
     r.add_argument("--split", default=None, help="with a suite id: the split to generate")
     r.add_argument("--data", default=None, metavar="DIR",
                    help="with a suite id: its folder (default SUITE-SPLIT)")  # fmt: skip

@@ -218,3 +218,51 @@ def test_dask_executor_gives_the_same_files(suite_dir: Path, tmp_path: Path) -> 
     S.generate_suite(_manifest(tmp_path), "smoke", out, workers=2, executor="dask", progress=False)
     for name in ["index.json"] + [f"{S.plate_id(s)}.h5" for s in SEEDS]:
         assert sha256_file(out / name) == sha256_file(suite_dir / name), name
+
+
+def test_cmd_mapper_runs_gwogm_map_and_a_failing_command_fails(
+    suite_dir: Path, tmp_path: Path
+) -> None:
+    """``cmd:`` runs a program per plate; ``gwogm map --model wall`` as one gives the
+    scores of the shipped ``wall`` mapper (the same maps)."""
+    import sys
+
+    spec = f"cmd:{sys.executable} -m gwogm map {{dataset}} -o {{map}} --model wall"
+    name, _ = S.resolve_mapper(spec)
+    assert name.startswith("cmd-python")
+    maps = tmp_path / "maps"
+    status = S.run_mapper(suite_dir, spec, maps, progress=False)
+    rows = S.score_suite(suite_dir, maps, mapper=name, errors=status).rows
+    ref_maps = tmp_path / "ref"
+    S.run_mapper(suite_dir, "wall", ref_maps, progress=False)
+    ref = S.score_suite(suite_dir, ref_maps, mapper="wall").rows
+    assert [r["f1"] for r in rows] == [r["f1"] for r in ref]
+    bad = f"cmd:{sys.executable} -c 'raise SystemExit(3)' {{dataset}} {{map}}"
+    status = S.run_mapper(suite_dir, bad, tmp_path / "bad", progress=False)
+    assert all("CalledProcessError" in (s["error"] or "") for s in status.values())
+    with pytest.raises(S.EvalInputError, match="needs"):
+        S.resolve_mapper("cmd:true")
+
+
+def test_an_incomplete_suite_is_not_scored(suite_dir: Path, tmp_path: Path) -> None:
+    part = tmp_path / "part"
+    part.mkdir()
+    doc = json.loads((suite_dir / "index.json").read_text(encoding="utf-8"))
+    doc["plates"], doc["complete"] = doc["plates"][:1], False
+    (part / "index.json").write_text(json.dumps(doc), encoding="utf-8")
+    with pytest.raises(S.EvalInputError, match="1 of 2 plates"):
+        S.score_suite(part, tmp_path, mapper="x")
+
+
+def test_leaderboard_keeps_only_mappers_of_the_same_suite(tmp_path: Path) -> None:
+    row = {"plate": "p", "seed": 0, "status": "ok", "f1": 0.5, "precision": 0.5,
+           "recall": 0.5, "range_sigma_mm": 1.0, "recall_outer": 0.5, "recall_hole": 0.0,
+           "recall_cut": math.nan, "recall_weld": math.nan}  # fmt: skip
+    S.write_leaderboard([S.MapperResult("a", [row])], tmp_path, title="suite A")
+    S.write_leaderboard([S.MapperResult("b", [row])], tmp_path, title="suite A")
+    doc = json.loads((tmp_path / "leaderboard.json").read_text(encoding="utf-8"))
+    assert [m["mapper"] for m in doc["mappers"]] == ["a", "b"]
+    assert doc["mappers"][0]["per_feature_recall"]["cut"]["n"] == 0
+    S.write_leaderboard([S.MapperResult("c", [row])], tmp_path, title="suite B")
+    doc = json.loads((tmp_path / "leaderboard.json").read_text(encoding="utf-8"))
+    assert [m["mapper"] for m in doc["mappers"]] == ["c"]
