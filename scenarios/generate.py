@@ -5,10 +5,12 @@ seed, 1 + attempt])``: an outline (rectangle, convex polygon, L/T/U shape, chamf
 rounded rectangle), 0-3 holes (rectangle, 12-16-gon circle, slot), 0-2 butt welds from
 edge to edge, a robot path (boustrophedon or random walk of straight legs), the
 arrangements, the SNR and the error-source levels, every key taken from the built-in
-templates (``scenarios/builtin/*.toml``). The same seed gives the same TOML text on any
-machine: only numpy's ``Generator`` (PCG64, a stable stream) and shapely predicates are
-used, and every coordinate the draw produces is rounded to 0.1 mm before the geometry
-checks.
+templates (``scenarios/builtin/*.toml``). The same seed gives the same TOML text: only
+numpy's ``Generator`` (PCG64, a stable stream) and shapely (GEOS) geometry are used, and
+every coordinate the draw produces is rounded to 0.1 mm (weld ends, which lie
+on the outline, to 1e-10 m) before the geometry checks. Another GEOS could move a
+buffer or an intersection by a rounding error and so, rarely, a decision: the pinned
+hashes of ``tests/scenarios/test_generate.py`` catch that.
 
 A draw that breaks a rule (a hole too close to the outline or to another hole, a weld
 crossing a hole, a path leg leaving the free region, too many poses) is rejected and the
@@ -89,6 +91,7 @@ SIZE_X = (0.7, 1.5)
 SIZE_Y = (0.5, 1.1)
 #: Smallest width of an arm of an L/T/U shape, m.
 MIN_ARM = 0.3
+#: Distances of the rules in the module docstring, m.
 HOLE_CLEARANCE = 0.1
 HOLE_GAP = 0.1
 WELD_HOLE_GAP = 0.06
@@ -107,8 +110,8 @@ RECORD_MARGIN = 0.2e-3
 #: FEWER_EVERY rejected draws the plate asks for one hole and one weld fewer.
 MAX_ATTEMPTS = 200
 FEWER_EVERY = 40
-#: Coordinates are rounded to this, m (0.1 mm).
-GRID = 1e-4  # (the rounding is round(v, 4))
+#: Decimals of a coordinate in metres (0.1 mm); weld ends, on the outline, keep 10.
+DECIMALS = 4
 
 #: The two transducer / excitation templates of the built-ins: the commercial 25 mm PPM
 #: EMAT at 128 kHz (tank-floor-v1, l-plate-v1) and the miniaturised 22 mm one at
@@ -182,8 +185,8 @@ def plate_id(seed: int) -> str:
 
 
 def _q(v: float) -> float:
-    """Rounded to :data:`GRID` (0.1 mm), as a plain float."""
-    return float(round(v, 4)) + 0.0  # + 0.0: no "-0.0" in the file
+    """Rounded to :data:`DECIMALS` (0.1 mm), as a plain float."""
+    return float(round(v, DECIMALS)) + 0.0  # + 0.0: no "-0.0" in the file
 
 
 def _ring(pts: Any) -> m.Ring:
