@@ -56,6 +56,7 @@ __all__ = [
     "run_mapper",
     "score_suite",
     "summarise",
+    "suite_scores",
     "write_leaderboard",
 ]
 
@@ -535,6 +536,25 @@ def summarise(result: MapperResult) -> dict[str, Any]:
     return out
 
 
+def suite_scores(summary: dict[str, Any], title: str) -> dict[str, Any]:
+    """One mapper's medians in the layout of a scores JSON (``map.f1``, ``map.precision``,
+    ``map.recall``, ``map.per_feature.<kind>``, ``range.sigma_mm``), so that ``gwogm
+    baseline write`` makes a baseline of them and the ``--baseline`` gate checks them."""
+    return {
+        "map": {
+            **{k: summary[k]["median"] for k in ("f1", "precision", "recall")},
+            "per_feature": {k: v["median"] for k, v in summary["per_feature_recall"].items()},
+        },
+        "range": {"sigma_mm": summary["range_sigma_mm"]["median"]},
+        "inputs": {
+            "scenario_id": title,
+            "mapper": summary["mapper"],
+            "plates": summary["plates"],
+            "failures": summary["failures"],
+        },
+    }
+
+
 # --- leaderboard ----------------------------------------------------------------------
 
 
@@ -615,8 +635,9 @@ def write_leaderboard(
     *,
     title: str = "gwogm suite leaderboard",
 ) -> dict[str, Path]:
-    """Write ``leaderboard.md``, ``leaderboard.json``, ``plates.csv`` and
-    ``leaderboard.png`` into ``out`` (each atomically); mappers already in
+    """Write ``leaderboard.md``, ``leaderboard.json``, ``plates.csv``, ``leaderboard.png``
+    and, per mapper of ``results``, ``scores-<mapper>.json`` (:func:`suite_scores`) into
+    ``out`` (each atomically); mappers already in
     ``out/leaderboard.json`` under the same ``title`` and not in ``results`` are kept (the
     table grows mapper by mapper)."""
     folder = Path(out)
@@ -645,4 +666,10 @@ def write_leaderboard(
                 w.writerow({"mapper": r.mapper, **_jsonable(row)})
     with atomic_path(target["png"], suffix=".png") as tmp:
         _plot(allres, tmp)
+    for r in results:  # the gate's input, one per mapper of this call
+        path = folder / f"scores-{r.mapper}.json"
+        with atomic_path(path, suffix=".tmp") as tmp:
+            doc = _jsonable(suite_scores(summarise(r), title))
+            Path(tmp).write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+        target[f"scores-{r.mapper}"] = path
     return target

@@ -62,12 +62,35 @@ def _suite_folder(args: argparse.Namespace) -> Path:
     return folder
 
 
-def _leaderboard(results: list, out: Path, title: str) -> None:
-    from eval.suite import write_leaderboard
+def _leaderboard(results: list, out: Path, title: str, baseline: str | None) -> int:
+    """Write the table; with ``baseline``, exit 1 when the one mapper regressed past it."""
+    import sys
 
+    from eval.baseline import check, format_regressions, read_baseline
+    from eval.suite import suite_scores, summarise, write_leaderboard
+
+    base = (
+        read_baseline(options.input_file(baseline, "--baseline", "baseline")) if baseline else None
+    )
     files = write_leaderboard(results, out, title=title)
     print(files["md"].read_text(encoding="utf-8"), end="")
     print(f"wrote {', '.join(str(f) for f in files.values())}")
+    if base is None:
+        return 0
+    regressions = check(suite_scores(summarise(results[0]), title), base)
+    if regressions:
+        sys.stderr.write(format_regressions(regressions) + "\n")
+        sys.stderr.write(f"gwogm: {len(regressions)} metric(s) regressed against {baseline}\n")
+        return 1
+    print(f"baseline {baseline}: no regression ({len(base['metrics'])} metrics)")
+    return 0
+
+
+def _one_mapper_for_baseline(args: argparse.Namespace, n: int) -> None:
+    if args.baseline and n != 1:
+        from eval.errors import EvalInputError
+
+        raise EvalInputError("--baseline checks one mapper; give --mapper once")
 
 
 def _title(folder: Path) -> str:
@@ -81,6 +104,7 @@ def _run(args: argparse.Namespace) -> int:
     from eval.suite import resolve_mapper, run_mapper, score_suite
 
     specs = [(s, resolve_mapper(s)[0]) for s in args.mapper]  # bad specs: exit 2 first
+    _one_mapper_for_baseline(args, len(specs))
     folder = _suite_folder(args)
     out = Path(args.output or folder)
     OutputSet().reserve(out, "-o", folder=True)
@@ -89,8 +113,7 @@ def _run(args: argparse.Namespace) -> int:
         maps = Path(args.maps_root or folder / "maps") / name
         status = run_mapper(folder, spec, maps, workers=_workers(args), progress=not args.quiet)
         results.append(score_suite(folder, maps, mapper=name, errors=status))
-    _leaderboard(results, out, _title(folder))
-    return 0
+    return _leaderboard(results, out, _title(folder), args.baseline)
 
 
 def _score(args: argparse.Namespace) -> int:
@@ -106,8 +129,7 @@ def _score(args: argparse.Namespace) -> int:
     out = Path(args.output or folder)
     OutputSet().reserve(out, "-o", folder=True)
     result = score_suite(folder, maps, mapper=args.name or maps.name)
-    _leaderboard([result], out, _title(folder))
-    return 0
+    return _leaderboard([result], out, _title(folder), args.baseline)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -142,6 +164,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("-o", "--output", default=None, metavar="DIR",
                    help="leaderboard folder (default the suite folder)")  # fmt: skip
     r.add_argument("--workers", type=options.workers, default=1, help="plates mapped at once")
+    r.add_argument("--baseline", default=None, metavar="BASE.json",
+                   help="exit 1 when the mapper's medians regressed past it "
+                   "(gwogm baseline write DIR/scores-MAPPER.json)")  # fmt: skip
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=_run)
 
@@ -151,4 +176,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--name", default=None, help="mapper name in the table (default MAPDIR's)")
     s.add_argument("-o", "--output", default=None, metavar="DIR",
                    help="leaderboard folder (default the suite folder)")  # fmt: skip
+    s.add_argument("--baseline", default=None, metavar="BASE.json",
+                   help="exit 1 when the mapper's medians regressed past it "
+                   "(gwogm baseline write DIR/scores-MAPPER.json)")  # fmt: skip
     s.set_defaults(func=_score)

@@ -266,3 +266,32 @@ def test_leaderboard_keeps_only_mappers_of_the_same_suite(tmp_path: Path) -> Non
     S.write_leaderboard([S.MapperResult("c", [row])], tmp_path, title="suite B")
     doc = json.loads((tmp_path / "leaderboard.json").read_text(encoding="utf-8"))
     assert [m["mapper"] for m in doc["mappers"]] == ["c"]
+
+
+def test_suite_baseline_gate_exits_1_on_a_regression(
+    suite_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The medians go through the existing gate: a baseline written from perfect maps
+    passes them again and fails a folder with no maps (F1 1 -> 0)."""
+    from gwogm.cli import main
+
+    maps = tmp_path / "perfect"
+    maps.mkdir()
+    for s in SEEDS:
+        name = S.plate_id(s)
+        _write_map(suite_dir / f"{name}.h5", maps / f"{name}.h5", occupied=True)
+    board = tmp_path / "board"
+    args = ["suite", "score", str(suite_dir), "--name", "m", "-o", str(board)]
+    assert main([*args, "--maps", str(maps)]) == 0
+    scores = board / "scores-m.json"
+    assert json.loads(scores.read_text(encoding="utf-8"))["map"]["f1"] == pytest.approx(1.0)
+    base = tmp_path / "base.json"
+    assert main(["baseline", "write", str(scores), "-o", str(base)]) == 0
+    assert main([*args, "--maps", str(maps), "--baseline", str(base)]) == 0
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    capsys.readouterr()
+    assert main([*args, "--maps", str(empty), "--baseline", str(base)]) == 1
+    assert "map.f1: 0 (baseline 1" in capsys.readouterr().err
+    two = ["suite", "run", str(suite_dir), "--mapper", "cone", "--mapper", "wall"]
+    assert main([*two, "--baseline", str(base)]) == 2
