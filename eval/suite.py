@@ -23,6 +23,7 @@ import math
 import os
 import re
 import signal
+import sys
 import time
 import tomllib
 from collections.abc import Callable, Iterable, Iterator
@@ -368,7 +369,8 @@ def resolve_mapper(spec: str) -> tuple[str, Callable[[str, str], Any]]:
     """``(name, f)`` for a mapper spec; ``f(dataset_path, map_path)`` writes a map file.
 
     ``cone`` and ``wall`` are ogm's inverse sensor models (``ogm.map_file(...,
-    model=...)``); ``python:module:function`` imports ``module`` and calls ``function``;
+    model=...)``); ``python:module:function`` imports ``module`` (from ``sys.path`` or
+    the current folder) and calls ``function``;
     ``cmd:COMMAND`` runs COMMAND (split as a shell would, no shell) with ``{dataset}`` and
     ``{map}`` replaced by the paths, a non-zero exit being a failure.
 
@@ -384,6 +386,8 @@ def resolve_mapper(spec: str) -> tuple[str, Callable[[str, str], Any]]:
         if len(parts) != 3 or not parts[1] or not parts[2]:
             raise EvalInputError(f"--mapper {spec!r}: use python:module:function")
         _, module, func = parts
+        if os.getcwd() not in sys.path and "" not in sys.path:
+            sys.path.append(os.getcwd())  # as ``python -m`` finds a module in the cwd
         try:
             mod = importlib.import_module(module)
         except ImportError as e:

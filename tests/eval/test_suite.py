@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -295,3 +296,16 @@ def test_suite_baseline_gate_exits_1_on_a_regression(
     assert "map.f1: 0 (baseline 1" in capsys.readouterr().err
     two = ["suite", "run", str(suite_dir), "--mapper", "cone", "--mapper", "wall"]
     assert main([*two, "--baseline", str(base)]) == 2
+
+
+def test_python_mapper_is_found_in_the_current_folder(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """As ``python -m`` would: the console script's sys.path has no cwd of its own."""
+    import sys
+
+    (tmp_path / "cwd_mapper.py").write_text("def f(d, m):\n    pass\n", encoding="utf-8")
+    monkeypatch.setattr(sys, "path", [p for p in sys.path if p not in ("", os.getcwd())])
+    monkeypatch.chdir(tmp_path)
+    name, f = S.resolve_mapper("python:cwd_mapper:f")
+    assert name == "cwd_mapper.f" and callable(f)
