@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: help install test demo bench lint validate clean
+.PHONY: help install test demo bench suite lint validate clean
 
 help:  ## list the targets with a one-line comment each
 	@grep -E '^[a-z]+:.*## ' $(MAKEFILE_LIST) | sed -e 's/:.*## /\t/' | expand -t 12
@@ -25,6 +25,9 @@ demo: install  ## simulate, map and score the paper scenarios end to end
 
 bench: install  ## benchmarks against peers; writes benchmarks/results.json
 	$(BIN)/python -m benchmarks.run
+
+suite: install  ## the benchmark suite's test split, cone and wall mappers (~8 min)
+	$(BIN)/gwogm suite run gwogm-suite-v1 --split test --data suite-test --mapper cone --mapper wall --workers 2
 
 validate: install  ## full-wave validation of the ray model (slow)
 	$(BIN)/gwogm validate --all -o validation
