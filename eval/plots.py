@@ -391,3 +391,28 @@ def plot_study(result: StudyRows, outdir: str | os.PathLike[str]) -> dict[str, P
         files[f"plot:{key}"] = _save(fig, Path(outdir) / f"study_{safe}.png")
         plt.close(fig)
     return files
+
+
+def suite_boxplots(results: list[tuple[str, list[dict[str, float]]]], path: str) -> None:
+    """The suite leaderboard's figure (``eval.suite``): box plots of the per-plate F1 and
+    range sigma (mm) of each mapper, ``results`` = ``[(mapper, per-plate rows)]``."""
+    import math
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(9, 4))
+    names = [name for name, _ in results]
+    for ax, key, label in ((axes[0], "f1", "F1"), (axes[1], "range_sigma_mm", "range sigma, mm")):
+        data = [[x for x in (row[key] for row in rows) if not math.isnan(x)] for _, rows in results]
+        ax.boxplot([d if d else [math.nan] for d in data])
+        ax.set_xticks(range(1, len(names) + 1), names)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylim(-0.02, 1.02)
+    fig.suptitle("per-plate scores")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)

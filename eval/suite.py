@@ -592,27 +592,6 @@ def _markdown(summaries: list[dict[str, Any]], title: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _plot(results: list[MapperResult], path: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(9, 4))
-    names = [r.mapper for r in results]
-    for ax, key, label in ((axes[0], "f1", "F1"), (axes[1], "range_sigma_mm", "range sigma, mm")):
-        data = [[x for x in (row[key] for row in r.rows) if not math.isnan(x)] for r in results]
-        ax.boxplot([d if d else [math.nan] for d in data])
-        ax.set_xticks(range(1, len(names) + 1), names)
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    axes[0].set_ylim(-0.02, 1.02)
-    fig.suptitle("per-plate scores")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-
-
 def _previous(json_path: Path, keep: set[str], title: str) -> list[MapperResult]:
     """Other mappers' results already in the leaderboard of the same suite and split
     (``title``): the table grows mapper by mapper."""
@@ -669,7 +648,9 @@ def write_leaderboard(
             for row in r.rows:
                 w.writerow({"mapper": r.mapper, **_jsonable(row)})
     with atomic_path(target["png"], suffix=".png") as tmp:
-        _plot(allres, tmp)
+        from .plots import suite_boxplots
+
+        suite_boxplots([(r.mapper, r.rows) for r in allres], tmp)
     for r in results:  # the gate's input, one per mapper of this call
         path = folder / f"scores-{r.mapper}.json"
         with atomic_path(path, suffix=".tmp") as tmp:
