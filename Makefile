@@ -13,6 +13,7 @@ $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -e '.[dev]'
+	$(BIN)/python -m eval.warmup
 	touch $(STAMP)
 
 install: $(STAMP)  ## create or update .venv from pyproject.toml (idempotent)
