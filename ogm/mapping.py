@@ -22,7 +22,7 @@ from .params import MappingParams
 from .walls import Walls, fit_walls
 
 if TYPE_CHECKING:
-    from .wall_model import Beams, Wall
+    from .wall_model import Wall
 
 __all__ = [
     "Cones",
@@ -328,7 +328,7 @@ def build_map(
     table = echoes if echoes is not None else extract_echoes(ds, p)
     cones = cones_of(ds, table, p)
     found = extract_walls(
-        table, _beams(cones), p, z_ref=_reference_distance(ds), edge_units=_edge_units(ds, p)
+        table, cones, p, z_ref=_reference_distance(ds), edge_units=_edge_units(ds, p)
     )
     table = dataclasses.replace(table, label=found.labels)
     if p.model == "cone":
@@ -366,12 +366,6 @@ def _edge_units(ds: Dataset, p: MappingParams) -> bool:
     if p.normalise_to == "value" or (p.reference_value is not None and p.normalise_to == "auto"):
         return True
     return p.normalise_to in ("auto", "reference") and ds.reference is not None
-
-
-def _beams(cones: Cones) -> Beams:
-    from .wall_model import Beams
-
-    return Beams(x=cones.x, y=cones.y, theta=cones.theta, ranges=cones.ranges)
 
 
 def _wall_grid(

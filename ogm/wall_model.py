@@ -69,6 +69,7 @@ numbers, ties go to the first cell.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,9 +77,10 @@ from numpy.typing import NDArray
 
 from . import echo_labels as lab
 from .echoes import EchoTable
+from .mapping import Cones
 from .params import MappingParams
 
-__all__ = ["Wall", "WallSet", "Beams", "extract_walls", "close_corners", "paint_walls"]
+__all__ = ["Wall", "WallSet", "extract_walls", "close_corners", "paint_walls"]
 
 #: Half-range (rad) and steps of the refinement of a wall's normal angle.
 REFINE_HALF = math.radians(1.0)
@@ -115,18 +117,6 @@ CORNER_EDGE_ANGLE = math.radians(60.0)
 MAX_WALLS = 80
 #: A wall's occupied log-odds is ``l_occ`` per echo, at most this many.
 MAX_HITS = 4
-
-
-@dataclass(frozen=True)
-class Beams:
-    """Every beam of a dataset, one per (pose, arrangement, direction), as
-    :class:`ogm.mapping.Cones`: apex ``x, y`` (m), direction ``theta`` (rad) and echo
-    ranges (n, K) m ascending, ``inf``-padded."""
-
-    x: NDArray[np.float64]
-    y: NDArray[np.float64]
-    theta: NDArray[np.float64]
-    ranges: NDArray[np.float64]
 
 
 @dataclass(frozen=True)
@@ -426,7 +416,7 @@ def _span(
 
 
 def _expected(
-    wall: tuple[float, float, float, float], beams: Beams, opaque: list[NDArray[np.float64]],
+    wall: tuple[float, float, float, float], beams: Cones, opaque: Iterable[NDArray[np.float64]],
     amplitude: float, z_ref: float, p: MappingParams,
 ) -> int:  # fmt: skip
     """How many beams should hear a wall ``(phi, rho, s0, s1)`` of compensated
@@ -473,7 +463,7 @@ def _candidates(echoes: EchoTable, labels: NDArray[np.int8], z_ref: float, z_max
 
 
 def extract_walls(
-    echoes: EchoTable, beams: Beams, p: MappingParams, *, z_ref: float, edge_units: bool = True
+    echoes: EchoTable, beams: Cones, p: MappingParams, *, z_ref: float, edge_units: bool = True
 ) -> WallSet:
     """Walls and point reflectors of a dataset's echoes, and every echo's label (the
     steps of the module docstring). ``p`` resolved (``beta`` known); ``z_ref`` m, the
@@ -492,8 +482,7 @@ def extract_walls(
     alive = np.ones(e.rows.size, dtype=bool)
     acc = _Accumulator(e.px, e.py, e.th, e.z, beta, p) if e.rows.size else None
     walls: list[Wall] = []
-    opaque: list[NDArray[np.float64]] = []
-    found_segments: list[NDArray[np.float64]] = []
+    found_segments: list[NDArray[np.float64]] = []  # per wall, its span as drawn so far
     edges: list[Wall] = []
     opaque_of: dict[int, NDArray[np.float64]] = {}  # wall index -> its opaque segment
     points: list[NDArray[np.float64]] = []
@@ -515,7 +504,7 @@ def extract_walls(
         d = rho - (e.px[idx] * math.cos(phi) + e.py[idx] * math.sin(phi))
         fx, fy = e.px[idx] + d * math.cos(phi), e.py[idx] + d * math.sin(phi)
         hidden = np.zeros(idx.size, dtype=bool)
-        for seg in opaque:
+        for seg in opaque_of.values():
             hidden |= _crosses(e.px[idx], e.py[idx], fx, fy, seg[:2], seg[2:])
         spend(idx[hidden], lab.OCCLUDED)
         idx = idx[~hidden]
@@ -540,7 +529,7 @@ def extract_walls(
             spend(idx, lab.CONVERTED)
             continue
         heard = amplitude if edge_units else math.inf
-        n_exp = _expected((phi, rho, s0, s1), beams, opaque, heard, z_ref, p)
+        n_exp = _expected((phi, rho, s0, s1), beams, opaque_of.values(), heard, z_ref, p)
         if idx.size < p.wall_min_ratio * max(n_exp, 1):
             spend(idx, lab.UNEXPLAINED)
             continue
@@ -552,19 +541,17 @@ def extract_walls(
         spend(idx, lab.WALL)
         found_segments.append(np.concatenate([wall.point(s0 - reach0), wall.point(s1 + reach1)]))
         if not edge_units or amplitude >= p.wall_opaque_amplitude:
-            opaque.append(np.concatenate([wall.point(s0 - reach0), wall.point(s1 + reach1)]))
-            opaque_of[len(walls) - 1] = opaque[-1]
+            opaque_of[len(walls) - 1] = found_segments[-1]
         if not edge_units or amplitude >= EDGE_AMPLITUDE:
             edges.append(wall)
         near = alive & e.in_beam(phi, beta) & (np.abs(e.residual(phi, rho)) <= 2 * tol)
         alive[near] = False  # the same wall again: spent, keeps its candidate label
-    walls_all = list(walls)
-    walls = _drop_hidden(walls, echoes, labels, opaque_of)
+    kept = _drop_hidden(walls, echoes, labels, opaque_of)
     if p.wall_forward_check:
-        walls = forward_refine(walls, [walls_all[i] for i in opaque_of], beams, labels, p)
-    segments = close_corners(walls, p.wall_corner_reach)
+        kept = forward_refine(kept, [walls[i] for i in opaque_of], beams, labels, p)
+    segments = close_corners(kept, p.wall_corner_reach)
     return WallSet(
-        walls=walls,
+        walls=kept,
         segments=segments,
         points=np.asarray(points, dtype=np.float64).reshape(-1, 2),
         point_support=np.asarray(point_support, dtype=np.int64),
@@ -604,7 +591,7 @@ def _drop_hidden(
 
 
 def _first_opaque(
-    segments: NDArray[np.float64], beams: Beams, beta: float, z_max: float
+    segments: NDArray[np.float64], beams: Cones, beta: float, z_max: float
 ) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
     """Per beam, the range (m) of the first echo the segments predict (the nearest
     segment whose normal, from the apex, is within ``beta`` of the beam and whose foot
@@ -631,7 +618,7 @@ def _first_opaque(
 
 
 def forward_refine(
-    walls: list[Wall], opaque: list[Wall], beams: Beams, labels: NDArray[np.int8],
+    walls: list[Wall], opaque: list[Wall], beams: Cones, labels: NDArray[np.int8],
     p: MappingParams,
 ) -> list[Wall]:  # fmt: skip
     """The forward model, given the walls (the paper's future work, section 5; Thrun,

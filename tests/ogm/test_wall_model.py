@@ -195,12 +195,11 @@ def test_forward_model_removes_a_wall_the_beams_pass_through(rect_map) -> None:
     and the top edge (y = 1.0), predicts first echoes at 0.5 m that the +y beams measure
     at 0.7 m (the top edge, closed form): it is removed and its echoes relabelled; the
     true walls stay."""
-    from ogm.wall_model import Beams, Wall, forward_refine
+    from ogm.wall_model import Wall, forward_refine
 
     ds, m = rect_map
     p = MappingParams.from_dataset(ds).resolved(ds)
-    cones = ogm.mapping.cones_of(ds, m.echoes, p)
-    beams = Beams(x=cones.x, y=cones.y, theta=cones.theta, ranges=cones.ranges)
+    beams = ogm.mapping.cones_of(ds, m.echoes, p)
 
     def wall(phi: float, rho: float, s0: float, s1: float, rows: list[int]) -> Wall:
         return Wall(phi=phi, rho=rho, s0=s0, s1=s1, open0=False, open1=False, reach0=0.0,
