@@ -41,6 +41,7 @@ __all__ = [
     "envelopes",
     "extract_echoes",
     "find_peaks_refined",
+    "normalisation",
     "reference_level",
 ]
 
@@ -204,6 +205,18 @@ def find_peaks_refined(
     return t0 + (start + k + d) / fs, amp
 
 
+def normalisation(ds: Dataset, p: MappingParams) -> str:
+    """What the envelopes are normalised to (:func:`reference_level`): ``"value"``
+    (``p.reference_value``), ``"reference"`` (the dataset's reference echo, a free edge's)
+    or ``"direct"`` (each A-scan's direct signal). Amplitudes are re a free edge's echo
+    in the first two cases."""
+    if p.normalise_to == "value" or (p.reference_value is not None and p.normalise_to == "auto"):
+        return "value"
+    if p.normalise_to in ("auto", "reference") and ds.reference is not None:
+        return "reference"
+    return "direct"
+
+
 def reference_level(ds: Dataset, p: MappingParams) -> float | None:
     """Envelope peak that maps to 0 dB (processed-envelope units of ``ascan``: the
     envelope of the band-passed A-scan correlated with the excitation), or None for
@@ -219,9 +232,11 @@ def reference_level(ds: Dataset, p: MappingParams) -> float | None:
         The reference A-scan is all zero, or ``normalise_to="reference"`` and the file
         has none.
     """
-    if p.normalise_to == "value" or (p.reference_value is not None and p.normalise_to == "auto"):
+    source = normalisation(ds, p)
+    if source == "value":
         return float(p.reference_value)  # type: ignore[arg-type]
-    if p.normalise_to in ("auto", "reference") and ds.reference is not None:
+    if source == "reference":
+        assert ds.reference is not None
         env, _ = envelopes(ds.reference, ds.excitation, ds.sample_rate, p)
         peak = float(env.max())
         if not peak > 0:

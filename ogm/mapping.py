@@ -14,7 +14,7 @@ from gwcore.frames import beam_angles, sensor_to_world
 
 from ._kernel import ConeArrays, GridFrame, InverseModel
 from .dataset import Dataset, read_dataset, sha256_of
-from .echoes import EchoTable, extract_echoes
+from .echoes import EchoTable, extract_echoes, normalisation
 from .errors import MappingInputError
 from .grid import GridSpec
 from .mapfile import OccupancyMap, write_map
@@ -140,12 +140,22 @@ def grid_for(ds: Dataset, echoes: EchoTable, params: MappingParams) -> GridSpec:
     a wide arc and free sweeps (of cones without an echo, up to ``no_echo_range``) that
     leave it are clipped.
     """
+    return _grid_of(map_extent(ds, params, echoes=echoes), params)
+
+
+def _grid_of(box: tuple[float, float, float, float], params: MappingParams) -> GridSpec:
+    """The grid covering ``box`` (x0, y0, x1, y1) m: an automatic box (no
+    ``params.extent``) has its origin snapped down to a multiple of ``resolution``, so
+    maps of one plate share cell boundaries. Refuses more than 4e8 cells."""
     res = params.resolution
-    x0, y0, x1, y1 = map_extent(ds, params, echoes=echoes)
+    x0, y0, x1, y1 = box
     if params.extent is None:
-        # snap the origin to the resolution so maps of one plate share cell boundaries
         x0, y0 = math.floor(x0 / res) * res, math.floor(y0 / res) * res
-    _check_cells(x0, y0, x1, y1, res)
+    n_cells = (x1 - x0) * (y1 - y0) / res**2
+    if n_cells > 4e8:
+        raise MappingInputError(
+            f"grid of {n_cells:.3g} cells is too large; give a coarser 'resolution' or an 'extent'"
+        )
     return GridSpec.covering(x0, y0, x1, y1, res)
 
 
@@ -328,7 +338,7 @@ def build_map(
     table = echoes if echoes is not None else extract_echoes(ds, p)
     cones = cones_of(ds, table, p)
     found = extract_walls(
-        table, cones, p, z_ref=_reference_distance(ds), edge_units=_edge_units(ds, p)
+        table, cones, p, z_ref=_reference_distance(ds), edge_units=normalisation(ds, p) != "direct"
     )
     table = dataclasses.replace(table, label=found.labels)
     if p.model == "cone":
@@ -359,24 +369,14 @@ def _reference_distance(ds: Dataset) -> float:
     return float(ds.attrs.get("reference_distance", 1.0))
 
 
-def _edge_units(ds: Dataset, p: MappingParams) -> bool:
-    """Whether the echo amplitudes are re a free edge's echo: normalised to the dataset's
-    ``reference`` or to a given ``reference_value`` (:func:`ogm.echoes.reference_level`),
-    not to each A-scan's direct signal."""
-    if p.normalise_to == "value" or (p.reference_value is not None and p.normalise_to == "auto"):
-        return True
-    return p.normalise_to in ("auto", "reference") and ds.reference is not None
-
-
 def _wall_grid(
     ds: Dataset, segments: np.ndarray, points: np.ndarray, params: MappingParams
 ) -> GridSpec:
     """The wall model's grid: ``params.extent``, else the box of the believed generator
     positions, the walls' ends and the point reflectors plus ``margin``, origin snapped
     to the resolution (what the map shows; free sweeps beyond it are clipped)."""
-    res = params.resolution
     if params.extent is not None:
-        return GridSpec.covering(*params.extent, res)
+        return _grid_of(params.extent, params)
     gx, gy = _generator_positions(ds)
     xs = np.concatenate([gx, segments[:, 0], segments[:, 2], points[:, 0]])
     ys = np.concatenate([gy, segments[:, 1], segments[:, 3], points[:, 1]])
@@ -386,19 +386,8 @@ def _wall_grid(
     xs = np.clip(xs, gx.min() - reach, gx.max() + reach)
     ys = np.clip(ys, gy.min() - reach, gy.max() + reach)
     m = params.margin
-    x0 = math.floor((float(xs.min()) - m) / res) * res
-    y0 = math.floor((float(ys.min()) - m) / res) * res
-    x1, y1 = float(xs.max()) + m, float(ys.max()) + m
-    _check_cells(x0, y0, x1, y1, res)
-    return GridSpec.covering(x0, y0, x1, y1, res)
-
-
-def _check_cells(x0: float, y0: float, x1: float, y1: float, res: float) -> None:
-    n_cells = (x1 - x0) * (y1 - y0) / res**2
-    if n_cells > 4e8:
-        raise MappingInputError(
-            f"grid of {n_cells:.3g} cells is too large; give a coarser 'resolution' or an 'extent'"
-        )
+    box = (float(xs.min()) - m, float(ys.min()) - m, float(xs.max()) + m, float(ys.max()) + m)
+    return _grid_of(box, params)
 
 
 def _wall_log_odds(
