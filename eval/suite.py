@@ -627,16 +627,15 @@ def write_leaderboard(
     folder.mkdir(parents=True, exist_ok=True)
     files = {"md": folder / "leaderboard.md", "json": folder / "leaderboard.json",
              "csv": folder / "plates.csv", "png": folder / "leaderboard.png"}  # fmt: skip
-    target = files
+    target: dict[str, Path] = dict(files)
     allres = _previous(files["json"], {r.mapper for r in results}, title) + list(results)
     allres.sort(key=lambda r: r.mapper)
     summaries = [summarise(r) for r in allres]
+    summary_of = {r.mapper: s for r, s in zip(allres, summaries, strict=True)}
     doc = {"format": LEADERBOARD_FORMAT, "title": title, "mappers": summaries,
            "plates": {r.mapper: r.rows for r in allres}}  # fmt: skip
-    with atomic_path(target["json"], suffix=".tmp") as tmp:
-        Path(tmp).write_text(json.dumps(_jsonable(doc), indent=1) + "\n", encoding="utf-8")
-    with atomic_path(target["md"], suffix=".tmp") as tmp:
-        Path(tmp).write_text(_markdown(summaries, title), encoding="utf-8")
+    _write_text(target["json"], json.dumps(_jsonable(doc), indent=1) + "\n")
+    _write_text(target["md"], _markdown(summaries, title))
     keys = ["mapper", *allres[0].rows[0].keys()] if allres and allres[0].rows else ["mapper"]
     with (
         atomic_path(target["csv"], suffix=".tmp") as tmp,
@@ -653,8 +652,7 @@ def write_leaderboard(
         suite_boxplots([(r.mapper, r.rows) for r in allres], tmp)
     for r in results:  # the gate's input, one per mapper of this call
         path = folder / f"scores-{r.mapper}.json"
-        with atomic_path(path, suffix=".tmp") as tmp:
-            doc = _jsonable(suite_scores(summarise(r), title))
-            Path(tmp).write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+        scores = _jsonable(suite_scores(summary_of[r.mapper], title))
+        _write_text(path, json.dumps(scores, indent=1) + "\n")
         target[f"scores-{r.mapper}"] = path
     return target
