@@ -75,16 +75,38 @@ def _h5_dtype(dt: Any) -> Any:
 
 #: gzip level of the A-scan chunks (1: noise does not compress much better at 9).
 GZIP_LEVEL = 1
+#: A chunk is stored deflated only if a probe of it deflates to at most this fraction;
+#: noisy float32 A-scans deflate to about 0.9 at ~50 MB/s, which costs more time than
+#: the 10 % of disk it saves. Quantised (ADC) records deflate far better and are kept so.
+DEFLATE_WORTH = 0.8
+#: Leading samples of each A-scan of a chunk that the probe deflates.
+PROBE_SAMPLES = 2048
+#: HDF5 filter mask of a chunk stored raw: both filters of the pipeline (shuffle 0,
+#: deflate 1) skipped. Every HDF5 reader honours a chunk's own mask.
+RAW_CHUNK_MASK = 0b11
+#: Poses whose truth rows and progress the writer stores together.
+FLUSH_POSES = 8
+
+
+class RawChunk(bytes):
+    """An A-scan chunk stored without the filters (:data:`RAW_CHUNK_MASK`)."""
 
 
 def encode_chunk(ascan: NDArray[np.float32], index: int) -> bytes:
     """Pose ``index``'s A-scans (arrangement, receiver, time) float32 as a finished HDF5
-    chunk: byte shuffle then deflate, the filter pipeline of the ``ascan`` dataset. Workers
-    call this so that compression runs in parallel; the writer stores the bytes as they
-    are. A-scans holding NaN or Inf are refused (:func:`check_pose_ascans`): every A-scan
-    a dataset holds has passed through here."""
+    chunk: byte shuffle then deflate, the filter pipeline of the ``ascan`` dataset, or,
+    where a probe says that deflating does not pay (:data:`DEFLATE_WORTH`), the raw
+    little-endian bytes as a :class:`RawChunk`. Workers call this so that compression
+    runs in parallel; the writer stores the bytes as they are. A-scans holding NaN or Inf
+    are refused (:func:`check_pose_ascans`): every A-scan a dataset holds has passed
+    through here."""
     check_pose_ascans(index, ascan)
     a = np.ascontiguousarray(ascan, dtype="<f4")
+    rows = a.reshape(-1, a.shape[-1])
+    probe = np.ascontiguousarray(rows[:, :PROBE_SAMPLES])
+    sample = probe.view(np.uint8).reshape(-1, 4).T.tobytes()
+    if len(zlib.compress(sample, GZIP_LEVEL)) > DEFLATE_WORTH * len(sample):
+        return RawChunk(a.tobytes())
     shuffled = a.view(np.uint8).reshape(-1, 4).T.tobytes()
     return zlib.compress(shuffled, GZIP_LEVEL)
 
@@ -172,6 +194,9 @@ class DatasetWriter:
 
     def __init__(self, f: Any, path: Path) -> None:
         self._f = f
+        #: (index, arrivals) of poses whose chunk is stored but whose truth rows and
+        #: progress wait for the next group of FLUSH_POSES
+        self._pending: list[dict[str, NDArray[Any]]] = []
         self.path = path
         self._lock: int | None = None  # the fd holding the writer's flock
 
@@ -322,8 +347,9 @@ class DatasetWriter:
     # ---- writing -----------------------------------------------------------------------
     @property
     def poses_done(self) -> int:
-        """Number of leading poses already written and flushed."""
-        return int(self._f.attrs[PROGRESS_ATTR])
+        """Number of leading poses already written (the last up to FLUSH_POSES - 1 of them
+        may still wait in memory for their truth rows and progress: :meth:`flush`)."""
+        return int(self._f.attrs[PROGRESS_ATTR]) + len(self._pending)
 
     def _check_finished_poses(self) -> None:
         """Read back every finished A-scan chunk and truth row (raises if the kill damaged
@@ -364,23 +390,36 @@ class DatasetWriter:
                 f"poses must be written in order: expected {self.poses_done}, got {index}"
             )
         chunk = ascan if isinstance(ascan, bytes) else encode_chunk(ascan, index)
-        self._f["ascan"].id.write_direct_chunk((index, 0, 0, 0), chunk)
+        mask = RAW_CHUNK_MASK if isinstance(chunk, RawChunk) else 0
+        self._f["ascan"].id.write_direct_chunk((index, 0, 0, 0), bytes(chunk), filter_mask=mask)
+        self._pending.append(arrivals)
+        if len(self._pending) >= FLUSH_POSES:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the truth rows and progress of the poses written since the last flush,
+        then flush the file: a killed run resumes after the last flushed pose."""
+        if not self._pending:
+            return
         g = self._f["truth/arrivals"]
         old = int(self._f.attrs[ROWS_ATTR])
-        n = len(arrivals["pose"])
-        new = old + n
+        cols = {name: np.concatenate([a[name] for a in self._pending]) for name in ARRIVAL_COLUMNS}
+        new = old + len(cols["pose"])
         for name in (*ARRIVAL_COLUMNS, "row"):
             g[name].resize((new,))
-        if n:
+        if new > old:
             for name in ARRIVAL_COLUMNS:
-                g[name][old:new] = arrivals[name]
+                g[name][old:new] = cols[name]
         self._f.flush()
+        done = int(self._f.attrs[PROGRESS_ATTR]) + len(self._pending)
         self._f.attrs[ROWS_ATTR] = np.int64(new)
-        self._f.attrs[PROGRESS_ATTR] = np.int64(index + 1)
+        self._f.attrs[PROGRESS_ATTR] = np.int64(done)
         self._f.flush()
+        self._pending = []
 
     def finish(self) -> Path:
         """Remove the progress markers, close and atomically rename to the final path."""
+        self.flush()
         del self._f.attrs[PROGRESS_ATTR]
         del self._f.attrs[ROWS_ATTR]
         self._f.close()
@@ -394,8 +433,10 @@ class DatasetWriter:
             self._lock = None
 
     def close(self) -> None:
-        """Close without finishing (the partial file stays for ``--resume``)."""
+        """Close without finishing (the partial file, every written pose flushed, stays for
+        ``--resume``)."""
         if self._f.id.valid:
+            self.flush()
             self._f.close()
         self._unlock()
 

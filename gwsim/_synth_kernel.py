@@ -10,12 +10,20 @@ the PPM directivity of :func:`gwsim.transducer.directivity`.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 from numba import njit
 
-__all__ = ["sum_pairs", "sum_pairs_linear_k"]
+__all__ = [
+    "STENCIL",
+    "assemble_linear_k",
+    "lagrange_table",
+    "node_pair_sums",
+    "sum_pairs",
+    "sum_pairs_linear_k",
+]
 
 
 #: |x| below which sin(x)/x is its two-term series in :func:`sum_pairs_linear_k`.
@@ -140,7 +148,7 @@ def sum_pairs_linear_k(
         q0 = 0
         while q0 < npair:
             n, q0 = _lane_state(
-                k0, dk, amp[p], dist[p], sin_tx[p], sin_rx[p], fresnel[p], half, q0, st
+                k0, dk, amp[p], dist[p], 0.0, sin_tx[p], sin_rx[p], fresnel[p], half, q0, st
             )
             for j in range(nb):
                 _bin_terms(st, n, np.float64(j))
@@ -166,16 +174,17 @@ _TERM_IM = 21
 
 @njit(cache=True)
 def _lane_state(
-    k0: float, dk: float, amp: np.ndarray, dist: np.ndarray, sin_tx: np.ndarray,
+    k0: float, dk: float, amp: np.ndarray, dist: np.ndarray, shift: float, sin_tx: np.ndarray,
     sin_rx: np.ndarray, fresnel: np.ndarray, half: float, q0: int, st: np.ndarray,
 ) -> tuple[int, int]:  # fmt: skip
-    """Bin-0 state of the next (up to ``_LANES``) pairs from ``q0`` on whose amplitude
-    is not zero, into ``st``; returns their number and the pair where the next block
-    starts. Rows of ``_LANES`` values: 0-1 the generator-side sinc phasor ``exp(i x_t)``
-    (re, im) and 2-3 its rotation per bin; 4-7 the same for the receiver side
-    (``x_r``); 8-9 the propagation phasor ``exp(-i k d)`` and 10-11 its rotation; 12-14
-    the Fresnel factors g, b, c; 15 the amplitude; 16-17 ``x_t`` at bin 0 and its step
-    per bin; 18-19 ``x_r``'s."""
+    """Bin-0 state of the next (up to ``_LANES``) pairs from ``q0`` on whose amplitude is not
+    zero, into ``st``; returns their number and the pair where the next block starts. Each
+    pair's distance is taken as ``dist - shift`` (m). Rows of ``_LANES`` values: 0-1 the
+    generator-side sinc phasor ``exp(i x_t)`` (re, im) and 2-3 its rotation per bin; 4-7 the
+    same for the receiver side (``x_r``); 8-9 the propagation phasor ``exp(-i k d)`` and
+    10-11 its rotation; 12-14 the Fresnel factors g, b, c; 15 the amplitude; 16-17 ``x_t``
+    at bin 0 and its step per bin; 18-19 ``x_r``'s.
+    """
     L = _LANES
     n = 0
     q = q0
@@ -184,7 +193,7 @@ def _lane_state(
         if a != 0.0:
             ht = sin_tx[q] * half
             hr = sin_rx[q] * half
-            d = dist[q]
+            d = dist[q] - shift
             fq = fresnel[q]
             xt0, dxt = k0 * ht, dk * ht
             xr0, dxr = k0 * hr, dk * hr
@@ -243,3 +252,127 @@ def _bin_terms(st: np.ndarray, n: int, j: float) -> None:
         st[9 * L + m] = re * st[11 * L + m] + im * st[10 * L + m]
         st[12 * L + m] *= st[13 * L + m]  # g <- g b
         st[13 * L + m] *= st[14 * L + m]  # b <- b c
+
+
+# ---- the pair sum on coarse frequency nodes (SH0) ----------------------------------------
+#: Points of the Lagrange stencil that carries the pair sum from the nodes to every bin.
+STENCIL = 8
+
+
+@functools.lru_cache(maxsize=64)
+def lagrange_table(step: int) -> np.ndarray:
+    """Weights (step, STENCIL) of the centred Lagrange polynomial through STENCIL nodes.
+
+    Row ``t`` gives the value at bin ``b * step + t`` from the nodes ``b - STENCIL/2 + 1
+    ... b + STENCIL/2`` (node i at bin ``i * step``): the nodes around the interval
+    ``[b, b + 1)`` that holds the bin. The interpolation error of ``exp(i x k)`` with a
+    node spacing of phase ``h = x dk step`` is at most ``prod_i |t - i| h^8 / 8!``,
+    ``1.1e-3 h^8`` in the middle interval.
+    """
+    nodes = np.arange(STENCIL, dtype=np.float64) - (STENCIL // 2 - 1)
+    t = np.arange(step, dtype=np.float64) / step
+    w = np.ones((step, STENCIL))
+    for i in range(STENCIL):
+        for m in range(STENCIL):
+            if m != i:
+                w[:, i] *= (t - nodes[m]) / (nodes[i] - nodes[m])
+    w.flags.writeable = False  # shared by every caller (cached)
+    return w
+
+
+@njit(cache=True)
+def node_pair_sums(
+    k0: float,
+    dk: float,
+    n_nodes: int,
+    amp: np.ndarray,
+    dist: np.ndarray,
+    sin_tx: np.ndarray,
+    sin_rx: np.ndarray,
+    fresnel: np.ndarray,
+    centre: np.ndarray,
+    aperture: float,
+) -> np.ndarray:
+    """Each path's pair sum without its central phase, on ``n_nodes`` equispaced nodes.
+
+    ``B_p(k) = sum_q a_q sinc(k s_tx) sinc(k s_rx) exp(-k^2 f_q) exp(-i k (d_q - c_p))``
+    at ``k = k0 + i dk`` (rad/m), ``c_p = centre[p]`` (m): the near-field pair sum of
+    :func:`sum_pairs` times ``exp(i k c_p)``. With ``c_p`` the middle of the path's
+    distances, ``B_p`` varies with k on a scale of ``1 / max_q |d_q - c_p|`` (the arrays'
+    length, not the path's), so a few dozen nodes carry it over the band. Returns
+    (n_paths, n_nodes) complex.
+    """
+    npaths, npair = amp.shape
+    half = aperture / 2.0
+    out = np.zeros((npaths, n_nodes), dtype=np.complex128)
+    st = np.empty(_ROWS * _LANES)
+    for p in range(npaths):
+        q0 = 0
+        while q0 < npair:
+            n, q0 = _lane_state(
+                k0, dk, amp[p], dist[p], centre[p], sin_tx[p], sin_rx[p], fresnel[p], half,
+                q0, st,
+            )  # fmt: skip
+            for j in range(n_nodes):
+                _bin_terms(st, n, np.float64(j))
+                sr = out[p, j].real
+                si = out[p, j].imag
+                for m in range(n):
+                    sr += st[_TERM_RE * _LANES + m]
+                    si += st[_TERM_IM * _LANES + m]
+                out[p, j] = complex(sr, si)
+    return out
+
+
+@njit(cache=True)
+def assemble_linear_k(
+    nodes: np.ndarray,
+    step: int,
+    table: np.ndarray,
+    k0: float,
+    dk: float,
+    centre: np.ndarray,
+    gain: np.ndarray,
+    scalar: np.ndarray,
+    weight: np.ndarray,
+    row: np.ndarray,
+    rows: np.ndarray,
+    f0_bin: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`sum_pairs_linear_k`'s sums from the node values of :func:`node_pair_sums`.
+
+    ``nodes[p, i]`` holds ``B_p`` at bin ``(i - STENCIL/2 + 1) * step`` (so that every bin
+    has its centred stencil); bin j (``k_j = k0 + j dk``) takes the Lagrange weights
+    ``table[j % step]`` (:func:`lagrange_table`) of the STENCIL nodes from ``j // step``
+    on, times the central phase ``exp(-i k_j c_p)`` (advanced by one rotation per bin),
+    the transduction ``gain``, ``scalar * weight`` and, if ``row[p] >= 0``, ``rows``.
+    """
+    nb = gain.shape[0]
+    npaths = nodes.shape[0]
+    total = np.zeros(nb, dtype=np.complex128)
+    at_f0 = np.zeros(npaths, dtype=np.complex128)
+    for p in range(npaths):
+        c = centre[p]
+        zr = math.cos(k0 * c)
+        zi = -math.sin(k0 * c)
+        wr = math.cos(dk * c)
+        wi = -math.sin(dk * c)
+        base = scalar[p] * weight[p]
+        r = row[p]
+        for j in range(nb):
+            if gain[j] != 0.0:
+                b = j // step
+                t = j - b * step
+                v = 0.0 + 0.0j
+                for i in range(STENCIL):
+                    v += table[t, i] * nodes[p, b + i]
+                h = v * complex(zr, zi) * (gain[j] * base)
+                if r >= 0:
+                    h *= rows[r, j]
+                total[j] += h
+                if j == f0_bin:
+                    at_f0[p] = h
+            re = zr * wr - zi * wi
+            zi = zr * wi + zi * wr
+            zr = re
+    return total, at_f0

@@ -74,9 +74,10 @@ Units: metres, radians, seconds.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-from numba import njit, vectorize
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from ._paths_kernel import (
@@ -195,20 +196,21 @@ def conversion_coefficient(p1: ArrayLike, q2: ArrayLike, a: float) -> NDArray[np
     return np.asarray(sh0_to_s0(p1, a) * s0_to_sh0(q2, a))
 
 
-@vectorize(["float64(" + ", ".join(["float64"] * 8) + ")"], cache=True)
+@njit(cache=True)
 def _spreading(l1, l2, l3, cos2_t1, cos2_i1, cos2_i2, cos2_t2, a):
     """The spreading length ``L_s`` (m, SH0 units) from the legs and the squared cosines.
 
-    The one form of the formula of the module docstring, a ufunc that the numba kernels
-    call on scalars. ``l1, l2, l3`` in m; ``cos2_t1, cos2_i1`` the squared cosines of the
-    SH0 and S0 angles at P1, ``cos2_i2, cos2_t2`` of the S0 and SH0 angles at P2
-    (dimensionless); ``a = c_S0/c_T``. Each caller squares the cosines it has (the pair
-    kernel its square roots), so each keeps the rounding of its own inputs.
+    The one form of the formula of the module docstring, on scalars (the numba kernels call
+    it; :func:`spreading_length` maps it over arrays). ``l1, l2, l3`` in m; ``cos2_t1,
+    cos2_i1`` the squared cosines of the SH0 and S0 angles at P1, ``cos2_i2, cos2_t2`` of
+    the S0 and SH0 angles at P2 (dimensionless); ``a = c_S0/c_T``. Each caller squares the
+    cosines it has (the pair kernel its square roots), so each keeps the rounding of its own
+    inputs.
     """
     return l1 + l2 * a * cos2_t1 / cos2_i1 + l3 * cos2_t1 * cos2_i2 / (cos2_i1 * cos2_t2)
 
 
-@vectorize(["float64(" + ", ".join(["float64"] * 6) + ")"], cache=True)
+@njit(cache=True)
 def _spreading_from_sines(l1, l2, l3, p1, q2, a):
     """:func:`_spreading` from the sines ``p1 = sin(theta1)`` and ``q2 = sin(i2)`` (Snell:
     ``sin(i1) = a p1``, ``sin(theta2) = q2 / a``)."""
@@ -231,7 +233,11 @@ def spreading_length(
     a : float
         ``c_S0 / c_T``.
     """
-    return np.asarray(_spreading_from_sines(l1, l2, l3, p1, q2, float(a)), dtype=np.float64)
+    args = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in (l1, l2, l3, p1, q2)))
+    flat = [x.ravel() for x in args]
+    one: Any = _spreading_from_sines  # a numba dispatcher, called on scalars
+    out = np.array([one(*v, float(a)) for v in zip(*flat, strict=True)], dtype=np.float64)
+    return out.reshape(args[0].shape)
 
 
 # ---- stationary path (numba) ---------------------------------------------------------------

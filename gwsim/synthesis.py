@@ -40,7 +40,14 @@ from numpy.typing import NDArray
 from gwcore.errors import NonFiniteSignalError
 from scenarios import Scenario, Weld, reflectors
 
-from ._synth_kernel import sum_pairs, sum_pairs_linear_k
+from ._synth_kernel import (
+    STENCIL,
+    assemble_linear_k,
+    lagrange_table,
+    node_pair_sums,
+    sum_pairs,
+    sum_pairs_linear_k,
+)
 from .conversion import converted_pair_terms
 from .diffraction import calibrated_diffraction
 from .excitation import burst_band, tone_burst
@@ -93,6 +100,16 @@ WELD_ANGLE_STEP = np.deg2rad(0.5)
 #: this node's value, which is continuous with the near-total grazing reflection.
 WELD_MAX_ANGLE = np.deg2rad(89.9)
 
+#: Phase, rad, that the slowest-varying factor of the pair sum may turn between two
+#: frequency nodes of the SH0 synthesis (:meth:`Synthesizer.transfer_sum`): the 8-point
+#: Lagrange stencil then carries it within 1.1e-3 (-59 dB) to every bin.
+NODE_PHASE = 1.0
+#: Largest node spacing, bins.
+MAX_NODE_STEP = 64
+#: How :meth:`Synthesizer.transfer_sum` evaluates the near-field pair sum of SH0:
+#: "nodes" (on coarse frequency nodes, then interpolated) or "exact" (at every bin).
+PAIR_SUMS = ("nodes", "exact")
+
 #: Normal-incidence weld tables of this process, keyed by the bead, material and band
 #: (a function of the key only, so every worker builds the same table).
 _WELD_TABLES: dict[tuple[object, ...], CoefficientTable] = {}
@@ -136,6 +153,17 @@ class _Factors:
     scalar: NDArray[np.complex128]
     row: NDArray[np.int64]
     rows: NDArray[np.complex128]
+    #: -1 or the row of ``smooth_rows`` (m, n_nodes): a coefficient smooth in frequency
+    #: (diffraction) evaluated on the frequency nodes only (``smooth_k`` of _factors)
+    smooth_row: NDArray[np.int64] | None = None
+    smooth_rows: NDArray[np.complex128] | None = None
+
+
+@dataclass(frozen=True)
+class _NodeFactors:
+    factors: _Factors
+    #: largest spread of a path's pair distances plus sinc arguments, m
+    spread: float
 
 
 @dataclass(frozen=True)
@@ -242,9 +270,16 @@ class Synthesizer:
     ----------
     scenario : Scenario
         Provides material, plate thickness, welds, transducer, excitation, acquisition.
+    pair_sum : {"nodes", "exact"}
+        How the near-field pair sum of a non-dispersive mode (SH0) is evaluated
+        (:meth:`transfer_sum`): on frequency nodes and interpolated (the default, within
+        -59 dB of "exact" by construction and -40 dB by test), or at every bin.
     """
 
-    def __init__(self, scenario: Scenario) -> None:
+    def __init__(self, scenario: Scenario, *, pair_sum: str = "nodes") -> None:
+        if pair_sum not in PAIR_SUMS:
+            raise ValueError(f"pair_sum must be one of {PAIR_SUMS}, got {pair_sum!r}")
+        self.pair_sum = pair_sum
         s = scenario
         self.scenario = s
         acq, exc = s.acquisition, s.excitation
@@ -433,11 +468,19 @@ class Synthesizer:
         hi = self._weld_node(mode, weld, j + 1)[0 if reflect else 1]
         return (1.0 - w) * lo + w * hi
 
-    def _factors(self, mode: ModeBand, paths: Sequence[RayPath], sensor_angle: float) -> _Factors:
+    def _factors(
+        self,
+        mode: ModeBand,
+        paths: Sequence[RayPath],
+        sensor_angle: float,
+        smooth_k: NDArray[np.float64] | None = None,
+    ) -> _Factors:
         """Per-path quantities shared by the NumPy reference and the compiled kernel.
 
         Free-edge coefficients and diffraction coefficients are evaluated in one vectorised call
-        each for all the paths of the A-scan.
+        each for all the paths of the A-scan. With ``smooth_k`` (rad/m, the frequency
+        nodes of the SH0 synthesis) the diffraction coefficients, smooth in frequency, are
+        evaluated there only, into ``smooth_row`` / ``smooth_rows``, instead of ``rows``.
         """
         n = len(paths)
         nb = len(self.freqs)
@@ -491,22 +534,30 @@ class Synthesizer:
         # where the mode propagates (k > 0); below an SHn cut-off the diffracted path
         # carries nothing, like every other path (gain 0 there). SHn > 0: R = +1 faces,
         # the same correction with k = k_n.
-        live = mode.k > 0.0
+        kd = mode.k if smooth_k is None else smooth_k
+        live = kd > 0.0
         nu = self.scenario.material.poisson_ratio if mode.n == 0 else None
+        smooth: dict[int, NDArray[np.complex128]] = {}
         for wedge_n, idx in diffracted.items():
             wedges = _wedges([paths[i] for i in idx])
-            d = np.zeros((len(idx), nb), dtype=np.complex128)
+            d = np.zeros((len(idx), len(kd)), dtype=np.complex128)
             d[:, live] = calibrated_diffraction(
                 wedges.phi_in[:, None],
                 wedges.phi_out[:, None],
                 wedge_n,
-                mode.k[None, live],
+                kd[None, live],
                 wedges.r_in[:, None],
                 wedges.r_out[:, None],
                 nu,
             )
+            into = freq_dep if smooth_k is None else smooth
             for j, i in enumerate(idx):
-                freq_dep[i] = d[j] if i not in freq_dep else freq_dep[i] * d[j]
+                into[i] = d[j] if i not in into else into[i] * d[j]
+        smooth_row = np.full(n, -1, dtype=np.int64)
+        smooth_rows = np.zeros((len(smooth), len(kd)), dtype=np.complex128)
+        for j, i in enumerate(sorted(smooth)):
+            smooth_row[i] = j
+            smooth_rows[j] = smooth[i]
         row = np.full(n, -1, dtype=np.int64)
         rows = np.zeros((len(freq_dep), nb), dtype=np.complex128)
         for j, i in enumerate(sorted(freq_dep)):
@@ -518,7 +569,7 @@ class Synthesizer:
             dtype=np.float64,
         )
         weight = np.exp(-self._att_np_per_m * geo)  # spreading is in the pair amplitudes
-        return _Factors(L, pairs, weight, scalar, row, rows)
+        return _Factors(L, pairs, weight, scalar, row, rows, smooth_row, smooth_rows)
 
     def _pair_terms(
         self,
@@ -622,10 +673,17 @@ class Synthesizer:
     def transfer_sum(
         self, mode: ModeBand, paths: Sequence[RayPath], sensor_angle: float
     ) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
-        """Sum over paths of :meth:`path_transfer` and each path's value at f0 (compiled)."""
+        """Sum over paths of :meth:`path_transfer` and each path's value at f0 (compiled).
+
+        For a non-dispersive mode (SH0) with ``pair_sum="nodes"`` the pair sums are
+        evaluated on coarse frequency nodes (:meth:`_transfer_sum_nodes`); otherwise at
+        every bin.
+        """
         nb = len(self.freqs)
         if len(paths) == 0:
             return np.zeros(nb, dtype=np.complex128), np.zeros(0, dtype=np.complex128)
+        if mode.linear_k is not None and self.pair_sum == "nodes":
+            return self._transfer_sum_nodes(mode, paths, sensor_angle)
         fa = self._factors(mode, paths, sensor_angle)
         w = self.scenario.transducer.aperture
         pt = fa.pairs
@@ -641,6 +699,81 @@ class Synthesizer:
                 fa.weight, fa.scalar, fa.row, fa.rows, w, self.f0_bin,
             )  # fmt: skip
         return total * mode.green, at_f0 * mode.green[self.f0_bin]
+
+    def _transfer_sum_nodes(
+        self, mode: ModeBand, paths: Sequence[RayPath], sensor_angle: float
+    ) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+        """:meth:`transfer_sum` of SH0 with the pair sums on frequency nodes.
+
+        Each path's pair sum is ``exp(-i k c) B(k)`` with c the middle of its pairs'
+        distances; B varies with k only on the scale ``1 / x`` of the spread x of those
+        distances about c (at most the two arrays' half-lengths) plus the sinc arguments:
+        the array factor is smooth in frequency, the phase ``k c`` is not. B is evaluated
+        on nodes NODE_PHASE / (x dk) bins apart (``node_pair_sums``), the diffraction
+        coefficients too, and both are carried to every bin by an 8-point Lagrange
+        stencil (``assemble_linear_k``); the phase, the transduction and the
+        frequency-dependent weld and direct-path coefficients, which need not be smooth
+        (a trapped-mode resonance is a few bins wide), are applied at every bin.
+        """
+        k0, dk = mode.linear_k  # type: ignore[misc]
+        bound = self._pair_spread_bound()
+        step = self._node_step(dk, bound)
+        fa, nodes, centre = self._node_sums(mode, paths, sensor_angle, k0, dk, step)
+        if fa.spread > bound:  # a geometry beyond the bound: nodes as close as it needs
+            step = self._node_step(dk, fa.spread)
+            fa, nodes, centre = self._node_sums(mode, paths, sensor_angle, k0, dk, step)
+        total, at_f0 = assemble_linear_k(
+            nodes, step, lagrange_table(step), k0, dk, centre, mode.gain, fa.factors.scalar,
+            fa.factors.weight, fa.factors.row, fa.factors.rows, self.f0_bin,
+        )  # fmt: skip
+        return total * mode.green, at_f0 * mode.green[self.f0_bin]
+
+    def _pair_spread_bound(self) -> float:
+        """Bound (m) of a path's spread of pair distances about their middle plus the
+        sinc arguments: the two arrays' half-lengths (triangle inequality; Fermat for
+        converted rays) and half the aperture at each end."""
+        t = self.scenario.transducer
+        return float(t.periods * t.wavelength + t.aperture)
+
+    @staticmethod
+    def _node_step(dk: float, spread: float) -> int:
+        """Node spacing in bins: the phase ``spread * dk * step`` at most NODE_PHASE."""
+        if spread * dk * MAX_NODE_STEP <= NODE_PHASE:
+            return MAX_NODE_STEP
+        return max(1, int(NODE_PHASE / (spread * dk)))
+
+    def _node_sums(
+        self,
+        mode: ModeBand,
+        paths: Sequence[RayPath],
+        sensor_angle: float,
+        k0: float,
+        dk: float,
+        step: int,
+    ) -> tuple[_NodeFactors, NDArray[np.complex128], NDArray[np.float64]]:
+        """Factors, node values of ``B`` (diffraction included) and centres (m)."""
+        nb = len(self.freqs)
+        lead = STENCIL // 2 - 1
+        n_nodes = (nb - 1) // step + STENCIL
+        k_nodes = k0 + (np.arange(n_nodes) - lead) * step * dk
+        fa = self._factors(mode, paths, sensor_angle, smooth_k=k_nodes)
+        pt = fa.pairs
+        live = pt.amp != 0.0
+        has = live.any(axis=1)
+        d_hi = np.where(live, pt.dist, -np.inf).max(axis=1)
+        d_lo = np.where(live, pt.dist, np.inf).min(axis=1)
+        centre = np.where(has, (d_hi + d_lo) / 2.0, 0.0)
+        half = self.scenario.transducer.aperture / 2.0
+        spread = np.where(has, (d_hi - d_lo) / 2.0, 0.0)
+        spread += half * (np.abs(pt.sin_tx).max(axis=1) + np.abs(pt.sin_rx).max(axis=1))
+        nodes = node_pair_sums(
+            float(k_nodes[0]), step * dk, n_nodes, pt.amp, pt.dist, pt.sin_tx, pt.sin_rx,
+            pt.fresnel, centre, 2.0 * half,
+        )  # fmt: skip
+        assert fa.smooth_row is not None and fa.smooth_rows is not None
+        d = fa.smooth_row >= 0
+        nodes[d] *= fa.smooth_rows[fa.smooth_row[d]]
+        return _NodeFactors(fa, float(spread.max())), nodes, centre
 
     def _reference_spectrum(self) -> NDArray[np.complex128]:
         mode = self.ranging_mode

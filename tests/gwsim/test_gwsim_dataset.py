@@ -214,3 +214,42 @@ def test_memory_does_not_grow_with_poses(tmp_path: Path) -> None:
         total = f["ascan"].size * 4
     assert peaks[1] < 1.5 * peaks[0]
     assert peaks[1] < total
+
+
+def test_chunks_that_do_not_deflate_are_stored_raw_and_read_back_exactly(tmp_path: Path) -> None:
+    """Noise-like float32 A-scans deflate to ~0.9 (zlib level 1 after the byte shuffle):
+    such a chunk is stored raw with its HDF5 filter mask set, a quantised (ADC-like) one
+    deflated; h5py (the HDF5 library's own pipeline, an outside reader) returns both
+    exactly, and xarray/netCDF readers go through the same library."""
+    from gwcore.dataset_file import RAW_CHUNK_MASK, RawChunk, encode_chunk
+
+    rng = np.random.default_rng(0)
+    noise = rng.normal(size=(3, 2, 20_000)).astype(np.float32)
+    quantised = (np.round(noise * 200) / 2048).astype(np.float32)  # an 12-bit-like grid
+    raw, packed = encode_chunk(noise, 0), encode_chunk(quantised, 1)
+    assert isinstance(raw, RawChunk) and raw == noise.astype("<f4").tobytes()
+    assert not isinstance(packed, RawChunk) and len(packed) < 0.5 * quantised.nbytes
+    path = tmp_path / "chunks.h5"
+    with h5py.File(path, "w") as f:
+        d = f.create_dataset(
+            "ascan", shape=(2, 3, 2, 20_000), dtype=np.float32, chunks=(1, 3, 2, 20_000),
+            compression="gzip", compression_opts=1, shuffle=True,
+        )  # fmt: skip
+        d.id.write_direct_chunk((0, 0, 0, 0), bytes(raw), filter_mask=RAW_CHUNK_MASK)
+        d.id.write_direct_chunk((1, 0, 0, 0), packed, filter_mask=0)
+    with h5py.File(path, "r") as f:
+        assert np.array_equal(f["ascan"][0], noise)
+        assert np.array_equal(f["ascan"][1], quantised)
+        assert f["ascan"].id.read_direct_chunk((0, 0, 0, 0))[0] == RAW_CHUNK_MASK
+
+
+def test_a_simulated_noisy_dataset_reads_back_like_its_poses(tmp_path: Path) -> None:
+    """End to end: a dataset of noisy poses (raw chunks) equals the simulator's A-scans."""
+    from gwsim.simulate import PoseSimulator
+
+    s = _line(3)
+    out = simulate_dataset(s, tmp_path / "d.h5", seed=4, workers=1, progress=False)
+    sim = PoseSimulator(s)
+    with h5py.File(out, "r") as f:
+        for i in range(3):
+            assert np.array_equal(f["ascan"][i], sim.run_pose(i, 4).ascan)

@@ -174,24 +174,28 @@ def test_sh1_is_dispersed_and_slower() -> None:
     "scenario_id", ["paper-fea-plate-v1", "paper-lab-plate-v1", "tank-floor-v1"]
 )
 def test_compiled_sum_equals_numpy_reference(scenario_id: str) -> None:
-    """The numba kernel (Synthesizer.transfer_sum) reproduces the readable NumPy form
-    (Synthesizer.path_transfer summed over paths) with reflections, weld crossings and
-    reflections, and diffraction, to 1e-11 of the largest bin of the summed magnitudes
-    (rounding scales with what is added, not with what is left after cancellation; the
-    SH0 kernel advances its phases by complex rotations, which round at ~1e-13)."""
+    """The numba kernel at every bin (Synthesizer.transfer_sum, ``pair_sum="exact"``)
+    reproduces the readable NumPy form (Synthesizer.path_transfer summed over paths) with
+    reflections, weld crossings and reflections, and diffraction, to 1e-11 of the largest
+    bin of the summed magnitudes (rounding scales with what is added, not with what is
+    left after cancellation; the SH0 kernel advances its phases by complex rotations,
+    which round at ~1e-13). The default synthesis on frequency nodes is checked against
+    this one in tests/gwsim/test_node_synthesis.py."""
     import scenarios
+    from gwsim.synthesis import Synthesizer
 
     s = scenarios.load(scenario_id)
     sim = PoseSimulator(s)
+    exact = Synthesizer(sim.synth.scenario, pair_sum="exact")
     for pose in (0, len(sim.poses) // 2, len(sim.poses) - 1):
         for a in range(len(sim.arrangements)):
             angle, paths = sim.trace(pose, a)
-            for mode in sim.synth.modes:
-                ref = sim.synth.path_transfer(mode, paths[0], angle)
-                total, at_f0 = sim.synth.transfer_sum(mode, paths[0], angle)
+            for mode in exact.modes:
+                ref = exact.path_transfer(mode, paths[0], angle)
+                total, at_f0 = exact.transfer_sum(mode, paths[0], angle)
                 scale = max(np.abs(ref).sum(axis=0).max(), 1e-300)
                 assert np.max(np.abs(total - ref.sum(axis=0))) <= 1e-11 * scale
-                assert np.max(np.abs(at_f0 - ref[:, sim.synth.f0_bin])) <= 1e-11 * scale
+                assert np.max(np.abs(at_f0 - ref[:, exact.f0_bin])) <= 1e-11 * scale
 
 
 def test_cached_weld_coefficients_match_direct_model() -> None:

@@ -1,0 +1,1 @@
+"""Whole-process peer scripts the commands are timed against (benchmarks/commands.py)."""
