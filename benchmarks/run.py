@@ -14,6 +14,7 @@ ogm        ogm                      cone kernel vs literal Algorithm 1 and a mem
 end_to_end end_to_end               ``gwogm run paper-fea-plate-v1`` wall time and memory
 memory     memory                   ``gwogm simulate`` of 10 000 poses: peak RSS
 dask       dask                     a study grid on 2 vs 1 dask workers
+commands   commands                 whole commands against their peers, cold start
 ========== ======================== =====================================================
 
 Not part of ``make test``: nothing here is collected by pytest.
@@ -60,6 +61,12 @@ def _memory(quick: bool) -> Any:
     return memory.run(quick=quick)
 
 
+def _commands(quick: bool) -> Any:
+    from . import commands
+
+    return commands.run(quick=quick)
+
+
 def _dask(quick: bool) -> Any:
     from . import dask_speedup
 
@@ -73,13 +80,22 @@ SECTIONS: dict[str, tuple[str, Callable[[bool], Any]]] = {
     "end_to_end": ("end_to_end", _end_to_end),
     "memory": ("memory", _memory),
     "dask": ("dask", _dask),
+    "commands": ("commands", _commands),
 }
 
-#: (key, field, comparison, target) of issue 6; ``None`` field = per row of the list.
+#: (key, field, comparison, target); a dotted field reaches into nested figures. The
+#: whole-command targets of issue 18 first; ``cell_updates_per_s`` is a diagnostic, not
+#: a target (the kernel is ~0.1 s of a map), and the simulator's per-order speed rows
+#: give way to the whole-command ratio.
 TARGETS: list[tuple[str, str, str, float]] = [
+    ("commands", "simulate.ratio", "<=", 1.0),
+    ("commands", "map.wall.ratio", "<=", 3.0),
+    ("commands", "map.cone.ratio", "<=", 3.0),
+    ("commands", "map.wall.peak_over_ascan_bytes", "<=", 2.0),
+    ("commands", "map.cone.peak_over_ascan_bytes", "<=", 2.0),
+    ("commands", "cold_start.first_run_after_warmup_s", "<=", 30.0),
     ("ogm", "naive_ratio", ">=", 100.0),
     ("ogm", "stream_ratio", "<=", 5.0),
-    ("ogm", "cell_updates_per_s", ">=", 1e9),
     ("ogm", "whole_map_s", "<=", 2.0),
     ("end_to_end", "wall_s", "<=", 20.0),
     ("end_to_end", "simulate_wall_s", "<=", 10.0),
@@ -92,12 +108,12 @@ def _ok(value: float, op: str, target: float) -> bool:
     return value >= target if op == ">=" else value <= target
 
 
-def _sim_target(row: dict[str, Any]) -> float | None:
-    if row["order"] <= 5:
-        return 1.0
-    if row["order"] == 8 and row["room"] == "rectangle-hole":
-        return 0.1
-    return None
+def figure(results: dict[str, Any], key: str, field: str) -> Any:
+    """``results[key]`` followed along the dotted ``field`` (None where absent)."""
+    v: Any = results.get(key, {})
+    for part in field.split("."):
+        v = v.get(part) if isinstance(v, dict) else None
+    return v
 
 
 def table(results: dict[str, Any]) -> str:
@@ -108,16 +124,13 @@ def table(results: dict[str, Any]) -> str:
         lines.append("sim_vs_pyroomacoustics (2 A-scans, c = 3200 m/s, fs = 10 MHz)")
         lines.append(
             f"  {'room':15s} {'order':>5s} {'gwsim ms':>10s} {'pra ms':>10s} {'ratio':>8s} "
-            f"{'target':>7s} {'max_dt s':>10s} {'matched':>8s}"
+            f"{'max_dt s':>10s} {'matched':>8s}"
         )
         for r in sim:
-            t = _sim_target(r)
-            mark = "" if t is None else ("ok" if r["ratio"] <= t else "MISS")
             lines.append(
                 f"  {r['room']:15s} {r['order']:5d} {r['gwsim_s'] * 1e3:10.2f} "
                 f"{r['pyroomacoustics_s'] * 1e3:10.2f} {r['ratio']:8.3f} "
-                f"{'' if t is None else f'<={t:g}':>7s} {r['max_dt_s']:10.2e} "
-                f"{r.get('paths_matched', 0):8d} {mark}"
+                f"{r['max_dt_s']:10.2e} {r.get('paths_matched', 0):8d}"
             )
     for key, fields in (
         (
@@ -150,27 +163,74 @@ def table(results: dict[str, Any]) -> str:
                 op, t = tgt[0]
                 txt += f"   (target {op} {t:g}: {'ok' if _ok(float(v), op, t) else 'MISS'})"
             lines.append(f"  {f:22s} {txt}")
+    if "commands" in results and "error" not in results["commands"]:
+        lines.append("commands (whole processes, paired with their peers)")
+        for k, f, op, t in TARGETS:
+            v = figure(results, k, f) if k == "commands" else None
+            if isinstance(v, int | float):
+                lines.append(
+                    f"  {f:38s} {v:10.4g}   (target {op} {t:g}: "
+                    f"{'ok' if _ok(float(v), op, t) else 'MISS'})"
+                )
     return "\n".join(lines)
+
+
+def _commands_markdown(results: dict[str, Any]) -> list[str]:
+    """The whole-command table (section ``commands``), or nothing."""
+    c = results.get("commands")
+    if not isinstance(c, dict) or "error" in c:
+        return []
+
+    def spread(each: list[float]) -> str:
+        return f"{min(each):.2f}-{max(each):.2f}"
+
+    out = [
+        "| command | wall s (spread) | CPU s | peak RSS MB | peer | peer wall s (spread) "
+        "| ratio | target |",
+        "| --- | ---: | ---: | ---: | --- | ---: | ---: | --- |",
+    ]
+    rows = [(c["simulate"], "simulate.ratio")]
+    rows += [(c["map"][m], f"map.{m}.ratio") for m in ("wall", "cone")]
+    for r, field in rows:
+        op, t = next((op, t) for k, f, op, t in TARGETS if k == "commands" and f == field)
+        ok = "ok" if _ok(r["ratio"], op, t) else "**miss**"
+        out.append(
+            f"| `{r['command']}` | {r['gwogm_wall_s']:.2f} ({spread(r['gwogm_wall_s_each'])}) "
+            f"| {r['gwogm_cpu_s']:.2f} | {r['gwogm_peak_rss_mb']:.0f} | `{r['peer']}` "
+            f"| {r['peer_wall_s']:.2f} ({spread(r['peer_wall_s_each'])}) | {r['ratio']:.2f} "
+            f"| {op} {t:g} {ok} |"
+        )
+    cs = c["cold_start"]
+    out += [
+        "",
+        f"Map memory: {c['map']['ascan_mb']:.0f} MB of A-scans; peak resident set "
+        f"{c['map']['wall']['peak_over_ascan_bytes']:.2f}x that (wall model), "
+        f"{c['map']['cone']['peak_over_ascan_bytes']:.2f}x (cone); target 2x.",
+        "",
+        f"Cold start (`{cs['command']}` with an empty numba cache): the warm-up of `make "
+        f"install` {cs['warmup_s']:.1f} s, then the first run {cs['first_run_after_warmup_s']:.1f} "
+        f"s (target 30 s); without the warm-up the first run takes "
+        f"{cs['first_run_without_warmup_s']:.1f} s.",
+        "",
+    ]
+    return out
 
 
 def markdown(results: dict[str, Any]) -> str:
     """Markdown tables of ``results`` (for docs/performance.md)."""
-    out = [
-        "| room | order | gwsim ms | pyroomacoustics ms | ratio | target | max_dt s |",
-        "| --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+    out = _commands_markdown(results) + [
+        "| room | order | gwsim ms | pyroomacoustics ms | ratio | max_dt s |",
+        "| --- | ---: | ---: | ---: | ---: | ---: |",
     ]
     for r in results.get("sim_vs_pyroomacoustics", []):
-        t = _sim_target(r)
-        tt = "" if t is None else f"<= {t:g} {'ok' if r['ratio'] <= t else '**miss**'}"
         out.append(
             f"| {r['room']} | {r['order']} | {r['gwsim_s'] * 1e3:.2f} | "
-            f"{r['pyroomacoustics_s'] * 1e3:.2f} | {r['ratio']:.3f} | {tt} | "
-            f"{r['max_dt_s']:.1e} |"
+            f"{r['pyroomacoustics_s'] * 1e3:.2f} | {r['ratio']:.3f} | {r['max_dt_s']:.1e} |"
         )
     out += ["", "| key | figure | value | target |", "| --- | --- | ---: | --- |"]
     for key, field, op, tgt in TARGETS:
-        v = results.get(key, {}).get(field)
-        if v is None:
+        v = figure(results, key, field)
+        if not isinstance(v, int | float):
             continue
         ok = "ok" if _ok(float(v), op, tgt) else "**miss**"
         out.append(f"| {key} | {field} | {v:.4g} | {op} {tgt:g} {ok} |")

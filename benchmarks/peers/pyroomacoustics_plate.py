@@ -29,7 +29,7 @@ FS = 10_000_000  # Hz
 def _walls(outline: np.ndarray, hole: np.ndarray) -> list[object]:
     """Outer ring counter-clockwise, hole ring clockwise: the plate left of every wall."""
     rings = [outline, hole[::-1]]
-    walls = []
+    walls: list[object] = []
     for ring in rings:
         for a, b in zip(ring, np.roll(ring, -1, axis=0), strict=True):
             walls.append(pra.wall_factory(np.array([a, b]).T, [0.0], [0.0], f"w{len(walls)}"))
