@@ -45,6 +45,7 @@ __all__ = [
     "true_shear_velocity",
     "physical_scenario",
     "odometry_drift",
+    "slip_losses",
     "placement_offsets",
     "coherent_waveform",
     "coupling_gains",
@@ -72,6 +73,7 @@ class Stream(enum.IntEnum):
     ODOMETRY = 0
     PLACEMENT = 1
     COHERENT = 2
+    SLIP = 3
 
 
 def _dataset_rng(seed: int, stream: Stream) -> np.random.Generator:
@@ -102,6 +104,25 @@ def physical_scenario(s: Scenario) -> Scenario:
     return replace(s, material=replace(s.material, shear_velocity=true_shear_velocity(s)))
 
 
+def slip_losses(d: NDArray[np.float64], e: Errors, *, seed: int) -> NDArray[np.float64] | None:
+    """Distance lost to wheel slip in each step, m (len(d),), or None without slip.
+
+    Slip events form a Poisson process in the reported distance: a step of length ``d``
+    slips with probability ``1 - exp(-odometry_slip_rate d)``; a slip loses an
+    exponential distance of mean ``odometry_slip_length``, at most the step (the wheels
+    turned; the robot stood still at worst). Drawn from the stream
+    :attr:`Stream.SLIP`, one uniform and one exponential per step whatever the sizes.
+    """
+    if e.odometry_slip_rate == 0 or e.odometry_slip_length == 0:
+        return None
+    d = np.asarray(d, dtype=np.float64)
+    rng = _dataset_rng(seed, Stream.SLIP)
+    u = rng.random(d.size)
+    lost = rng.standard_exponential(d.size) * e.odometry_slip_length
+    slips = u < -np.expm1(-e.odometry_slip_rate * d)
+    return np.where(slips, np.minimum(lost, d), 0.0)
+
+
 def odometry_drift(
     poses: NDArray[np.float64], e: Errors, *, seed: int
 ) -> NDArray[np.float64] | None:
@@ -110,15 +131,17 @@ def odometry_drift(
     Between believed poses i-1 and i the odometry reports the world displacement
     ``db`` (length ``d``). The heading error ``eh`` random-walks,
     ``eh_i = eh_{i-1} + sh sqrt(d) n_i``; the true displacement is ``db`` turned by the
-    heading error at the start of the step and shrunk by the wheel scale,
-    ``R(eh_{i-1}) db / (1 + s)``, plus a translation random walk ``st sqrt(d) (m_i, l_i)``.
-    True heading = believed heading + ``eh_i``. Everything is zero at pose 0.
+    heading error at the start of the step, shortened by the step's slip loss ``u_i``
+    (:func:`slip_losses`; 0 without slip) and shrunk by the wheel scale,
+    ``R(eh_{i-1}) db (1 - u_i / d) / (1 + s)``, plus a translation random walk
+    ``st sqrt(d) (m_i, l_i)``. True heading = believed heading + ``eh_i``. Everything
+    is zero at pose 0.
 
     Parameters
     ----------
     poses : (P, 3) float, believed x m, y m, heading rad
     e : Errors (``odometry_translation`` m/sqrt(m), ``odometry_heading_deg`` deg/sqrt(m),
-        ``odometry_scale``)
+        ``odometry_scale``, ``odometry_slip_rate`` 1/m, ``odometry_slip_length`` m)
     seed : int
 
     Returns
@@ -126,7 +149,8 @@ def odometry_drift(
     (P, 3) float or None
     """
     st, sh = e.odometry_translation, np.deg2rad(e.odometry_heading_deg)
-    if st == 0 and sh == 0 and e.odometry_scale == 0:
+    slip_on = e.odometry_slip_rate != 0 and e.odometry_slip_length != 0
+    if st == 0 and sh == 0 and e.odometry_scale == 0 and not slip_on:
         return None
     poses = np.asarray(poses, dtype=np.float64)
     n = _dataset_rng(seed, Stream.ODOMETRY).standard_normal((len(poses), 3))
@@ -136,6 +160,10 @@ def odometry_drift(
     eh = np.concatenate([[0.0], np.cumsum(sh * root * n[1:, 2])])
     c, sn = np.cos(eh[:-1]), np.sin(eh[:-1])
     turned = np.column_stack([c * db[:, 0] - sn * db[:, 1], sn * db[:, 0] + c * db[:, 1]])
+    lost = slip_losses(d, e, seed=seed)
+    if lost is not None:  # without slip the steps keep their bits
+        kept = np.where(d > 0, 1.0 - lost / np.where(d > 0, d, 1.0), 1.0)
+        turned = turned * kept[:, None]
     step = turned / (1.0 + e.odometry_scale) + st * root[:, None] * n[1:, :2]
     true = np.empty_like(poses)
     true[0, :2] = poses[0, :2]

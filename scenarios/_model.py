@@ -262,6 +262,12 @@ class Errors:
     odometry_scale : float
         Systematic wheel-scale error, dimensionless: odometry reports (1 + s) times the
         distance truly travelled.
+    odometry_slip_rate : float
+        Wheel-slip events per metre of reported travel (a Poisson process: a step of
+        length d slips with probability ``1 - exp(-rate d)``).
+    odometry_slip_length : float
+        Mean distance lost in one slip event, m (exponential; at most the step): the
+        wheels turn, the robot does not move as far.
     velocity_error : float
         Fractional calibration error of the shear velocity: the true c_T is
         ``material.shear_velocity * (1 + velocity_error)`` while the dataset reports the
@@ -284,6 +290,10 @@ class Errors:
     odometry_translation: float = 0.0
     odometry_heading_deg: float = 0.0
     odometry_scale: float = 0.0
+    # added after version 1 of the resolved TOML: written only when set, so that the
+    # resolved text (and the datasets' scenario_toml) of older scenarios stays the same
+    odometry_slip_rate: float = field(default=0.0, metadata={"omit_default": True})
+    odometry_slip_length: float = field(default=0.0, metadata={"omit_default": True})
     velocity_error: float = 0.0
     temperature_offset: float = 0.0
     placement_tolerance: float = 0.0

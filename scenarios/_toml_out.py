@@ -38,6 +38,8 @@ def _table(obj: Any) -> dict[str, Any]:
         value = getattr(obj, f.name)
         if value is None:  # an optional key left at its default (TOML has no null)
             continue
+        if f.metadata.get("omit_default") and value == f.default:  # a later key, unset
+            continue
         out[f.name] = _plain(value)
     return out
 

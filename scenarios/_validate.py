@@ -276,13 +276,18 @@ ERRORS_LIMITS = {
     "velocity_error": 0.2,
     "temperature_offset": 100.0,
     "odometry_scale": 0.2,
+    "odometry_slip_rate": 100.0,
+    "odometry_slip_length": 0.1,
     "placement_tolerance": 0.01,
     "coupling_db": 20.0,
 }
 
 
 def _check_errors(src: str, e: m.Errors) -> None:
-    for key in ("odometry_translation", "odometry_heading_deg", "placement_tolerance"):
+    for key in (
+        "odometry_translation", "odometry_heading_deg", "odometry_slip_rate",
+        "odometry_slip_length", "placement_tolerance",
+    ):  # fmt: skip
         _positive(src, f"errors.{key}", getattr(e, key), allow_zero=True)
     _positive(src, "errors.coupling_db", e.coupling_db, allow_zero=True)
     for key, limit in ERRORS_LIMITS.items():

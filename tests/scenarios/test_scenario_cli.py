@@ -29,7 +29,7 @@ def test_list(capsys: pytest.CaptureFixture[str]) -> None:
     out = capsys.readouterr().out
     ids = [line.split()[0] for line in out.splitlines()]
     assert ids == scenarios.builtin_ids()
-    assert len(ids) == 6
+    assert len(ids) == 8
 
 
 def test_show_prints_parseable_toml(capsys: pytest.CaptureFixture[str]) -> None:
@@ -61,7 +61,10 @@ def test_show_a_file(write_doc: Any, capsys: pytest.CaptureFixture[str]) -> None
 @pytest.mark.parametrize(
     ("argv", "needles"),
     [
-        (["scenario", "show", "paper-lab-plate-v9"], ["did you mean paper-lab-plate-v2"]),
+        (
+            ["scenario", "show", "paper-lab-plate-v9"],
+            ["did you mean paper-lab-plate-v3, paper-lab-plate-v2"],
+        ),
         (
             ["scenario", "show", "paper-lab-plate-v1", "--set", "noise.snrdb=3"],
             ["'noise.snrdb'", "did you mean 'snr_db'"],

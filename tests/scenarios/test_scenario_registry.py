@@ -22,7 +22,9 @@ EXPECTED_IDS = [
     "paper-fea-plate-v1",
     "paper-lab-plate-v1",
     "paper-lab-plate-v2",
+    "paper-lab-plate-v3",
     "paper-weld-sweep-v1",
+    "tank-floor-long-v1",
     "tank-floor-v1",
 ]
 CONTRACT_TABLES = ["material", "plate", "transducer", "excitation", "acquisition", "noise", "robot"]
@@ -111,7 +113,8 @@ def test_paper_facts_of_builtins() -> None:
 def test_unknown_id_suggests() -> None:
     with pytest.raises(UnknownScenarioError) as info:
         scenarios.load("paper-lab-plate-v9")
-    assert "did you mean paper-lab-plate-v2, paper-lab-plate-v1" in str(info.value)
+    close = "did you mean paper-lab-plate-v3, paper-lab-plate-v2, paper-lab-plate-v1"
+    assert close in str(info.value)
     with pytest.raises(UnknownScenarioError, match="did you mean l-plate-v1"):
         scenarios.load("l-plat-v1")
     with pytest.raises(UnknownScenarioError, match="built-in ids: l-plate-v1"):
