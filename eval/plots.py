@@ -416,3 +416,68 @@ def suite_boxplots(results: list[tuple[str, list[dict[str, float]]]], path: str)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
+
+
+def slam_trajectory_figure(
+    omap: Any, true: Any, believed: Any, corrected: Any, ds: Any, path: str | os.PathLike[str]
+) -> Path:
+    """The SLAM map (occupancy, its walls) with the true geometry and three trajectories:
+    true (``truth/pose``), believed (odometry) and corrected (SLAM), m
+    (docs/slam.md, "Figures")."""
+    from .truth import truth_from_dataset
+
+    plt = _pyplot()
+    lo = np.asarray(omap.log_odds, dtype=float)
+    p = 1.0 - 1.0 / (1.0 + np.exp(np.clip(lo, -50, 50)))
+    ny, nx = lo.shape
+    r = float(omap.grid.resolution)
+    ox, oy = (float(v) for v in np.asarray(omap.grid.origin).reshape(2))
+    fig, ax = plt.subplots(figsize=(10, max(3.0, 10 * ny / max(nx, 1))))
+    ax.imshow(1.0 - p, origin="lower", extent=(ox, ox + nx * r, oy, oy + ny * r), cmap="gray",
+              vmin=0, vmax=1, interpolation="nearest")  # fmt: skip
+    draw_truth(ax, truth_from_dataset(ds), linewidth=0.7)
+    for q, style, label in (
+        (true, dict(color="black", linewidth=1.6), "true"),
+        (believed, dict(color="tab:red", linewidth=1.0, linestyle="--"), "believed (odometry)"),
+        (corrected, dict(color="tab:blue", linewidth=1.0), "corrected (SLAM)"),
+    ):
+        qq = np.asarray(q, dtype=float)
+        ax.plot(qq[:, 0], qq[:, 1], label=label, **style)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
+    ax.set_title("SLAM map with the true, believed and corrected trajectories")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    out = _save(fig, path)
+    plt.close(fig)
+    return out
+
+
+def slam_error_figure(
+    travelled: Any, true: Any, believed: Any, corrected: Any, sigma: Any,
+    path: str | os.PathLike[str],
+) -> Path:  # fmt: skip
+    """Position error (mm) and heading error (deg) against the distance travelled (m),
+    odometry and SLAM, with the SLAM estimate's own 1-sigma (the larger of its x and y
+    marginal stds) as a band."""
+    plt = _pyplot()
+    s = np.asarray(travelled, dtype=float)
+    t = np.asarray(true, dtype=float)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for q, color, label in ((believed, "tab:red", "odometry"), (corrected, "tab:blue", "SLAM")):
+        qq = np.asarray(q, dtype=float)
+        a1.plot(s, 1e3 * np.hypot(*(qq[:, :2] - t[:, :2]).T), color=color, label=label)
+        dh = np.remainder(qq[:, 2] - t[:, 2] + np.pi, 2 * np.pi) - np.pi
+        a2.plot(s, np.degrees(dh), color=color, label=label)
+    sg = np.asarray(sigma, dtype=float)
+    a1.fill_between(s, 0, 1e3 * np.max(sg[:, :2], axis=1), color="tab:blue", alpha=0.15,
+                    label="SLAM 1-sigma (marginal)")  # fmt: skip
+    a2.fill_between(s, -np.degrees(sg[:, 2]), np.degrees(sg[:, 2]), color="tab:blue", alpha=0.15)
+    a1.set_ylabel("position error (mm)")
+    a2.set_ylabel("heading error (deg)")
+    a2.set_xlabel("distance travelled (m)")
+    a1.legend(fontsize=8)
+    a1.set_title("pose error against the distance travelled")
+    out = _save(fig, path)
+    plt.close(fig)
+    return out

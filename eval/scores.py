@@ -9,9 +9,12 @@ The JSON (docs/evaluation.md; the keys are a contract)::
      "inputs": {...},
      "range_breakdown": {"arrangement": {...}, "kind": {...}},
      "histogram_fine": {"edges_mm", "counts"},
-     "pose": {"final_drift_m", "rms_drift_m", "max_drift_m", "final_heading_drift_deg"}}
+     "pose": {"final_drift_m", "rms_drift_m", "max_drift_m", "final_heading_drift_deg"},
+     "trajectory": {"ape", "ape_aligned", "rpe", "odometry", ...}}
 
-``pose`` (eval.pose_scores) is present only when the dataset has a ``truth/pose``.
+``pose`` (eval.pose_scores) is present only when the dataset has a ``truth/pose``;
+``trajectory`` (eval.trajectory_scores, evo's APE and RPE) only when, besides, the map
+carries corrected poses (``slam/pose``, ``gwogm slam``).
 
 NaN (undefined, e.g. sigma of fewer than two errors) is written as ``null``.
 """
@@ -216,6 +219,13 @@ def score_objects(
     }
     if true_pose is not None:
         scores["pose"] = pose_drift(true_pose, ds.pose)
+        slam_pose = getattr(omap, "slam_pose", None)
+        if slam_pose is not None:
+            from .trajectory_scores import trajectory_scores
+
+            scores["trajectory"] = trajectory_scores(
+                true_pose, slam_pose, ds.pose, backend=getattr(omap, "slam_backend", "")
+            )
     walls = getattr(omap, "walls", None)
     if walls is not None:
         scores["walls"] = wall_scores(walls.segments, truth, tolerance=tolerance)
@@ -301,6 +311,16 @@ def headline(scores: dict[str, Any]) -> str:
     r, m = scores["range"], scores["map"]
     pf = m.get("per_feature", {})
     feats = ", ".join(f"{k} {f(v, '.2f')}" for k, v in pf.items() if v is not None)
+    lines = []
+    tr = scores.get("trajectory")
+    if tr is not None:
+        a, o = tr["ape"]["translation"], tr["odometry"]["ape"]["translation"]
+        lines.append(
+            f"trajectory: APE RMSE {f(a['rmse_mm'], '.2f')} mm (odometry "
+            f"{f(o['rmse_mm'], '.2f')} mm), aligned "
+            f"{f(tr['ape_aligned']['translation']['rmse_mm'], '.2f')} mm, heading RMSE "
+            f"{f(tr['ape']['heading']['rmse_deg'], '.2f')} deg"
+        )
     return "\n".join(
         [
             f"range: n {r['n']}, sigma {f(r['sigma_mm'], '.2f')} mm (paper: < 1.7 mm), "
@@ -310,5 +330,6 @@ def headline(scores: dict[str, Any]) -> str:
             f"recall {f(m['recall'], '.3f')}), coverage {f(m['coverage'], '.3f')}, "
             f"Chamfer {f(m['chamfer_mm'], '.2f')} mm, HD95 {f(m['hausdorff95_mm'], '.1f')} mm",
             f"recall per feature: {feats or 'n/a'}",
+            *lines,
         ]
     )

@@ -13,7 +13,11 @@ Layout (docs/design.md, "Map file"):
   have none);
 - group ``walls`` (optional; maps written before it have none): one 1-D dataset per
   column of :data:`WALL_DTYPES` (``x0, y0, x1, y1`` m, ``support`` cells, ``residual``
-  m), one row per wall segment.
+  m), one row per wall segment;
+- group ``slam`` (optional; written by ``gwogm slam``, maps without it still read):
+  ``pose`` (P, 3) float64, the corrected poses (x m, y m, heading rad) the map was built
+  from, optionally ``sigma`` (P, 3) float64, their marginal stds (m, m, rad), and the
+  attribute ``backend`` (the estimator's name).
 
 The floor knows the arrays, not what ogm makes of them: :mod:`ogm.mapfile` turns a
 :class:`MapContent` into an ``OccupancyMap`` (grid, echo table) and back.
@@ -37,8 +41,10 @@ __all__ = [
     "ECHO_DTYPES",
     "ECHO_OPTIONAL_DTYPES",
     "WALL_DTYPES",
+    "SLAM_GROUP",
     "PARAM_PREFIX",
     "MapContent",
+    "SlamContent",
     "write_map_content",
     "read_map_content",
 ]
@@ -77,6 +83,20 @@ WALL_DTYPES: dict[str, Any] = {
 }
 
 
+#: Group of the corrected trajectory (docs/slam.md).
+SLAM_GROUP = "slam"
+
+
+@dataclass(frozen=True)
+class SlamContent:
+    """The ``slam`` group: corrected poses (P, 3) (m, m, rad), their marginal stds
+    (P, 3) or None, and the back end's name."""
+
+    pose: np.ndarray
+    sigma: np.ndarray | None
+    backend: str
+
+
 @dataclass(frozen=True)
 class MapContent:
     """Everything a map file holds, as arrays.
@@ -91,6 +111,7 @@ class MapContent:
     source_dataset : path of the dataset the map was made from
     source_sha256 : SHA-256 of that file
     walls : column -> 1-D array (:data:`WALL_DTYPES`), or None (no ``walls`` group)
+    slam : SlamContent, or None (no ``slam`` group)
     """
 
     log_odds: np.ndarray
@@ -101,6 +122,7 @@ class MapContent:
     source_dataset: str
     source_sha256: str
     walls: dict[str, np.ndarray] | None = None
+    slam: SlamContent | None = None
 
 
 def write_map_content(m: MapContent, path: str | os.PathLike[str]) -> None:
@@ -127,6 +149,44 @@ def write_map_content(m: MapContent, path: str | os.PathLike[str]) -> None:
             w = f.create_group("walls")
             for k, dt in WALL_DTYPES.items():
                 w[k] = np.asarray(m.walls[k], dtype=dt)
+        if m.slam is not None:
+            s = f.create_group(SLAM_GROUP)
+            s["pose"] = np.asarray(m.slam.pose, dtype=np.float64)
+            if m.slam.sigma is not None:
+                s["sigma"] = np.asarray(m.slam.sigma, dtype=np.float64)
+            s.attrs["backend"] = m.slam.backend
+
+
+def _slam(f: Any, p: str) -> SlamContent | None:
+    """The ``slam`` group, checked: ``pose`` (P, 3) finite reals, ``sigma`` the same
+    shape and >= 0 when present."""
+    import h5py
+
+    if SLAM_GROUP not in f:
+        return None
+    g = f[SLAM_GROUP]
+    if not isinstance(g, h5py.Group):
+        raise MapFormatError(f"{p}: {SLAM_GROUP!r} must be a group, got a dataset")
+    arrays: dict[str, np.ndarray] = {}
+    for name in ("pose", "sigma"):
+        if name not in g:
+            if name == "pose":
+                raise MapFormatError(f"{p}: {SLAM_GROUP!r} lacks 'pose'")
+            continue
+        d = g[name]
+        if not isinstance(d, h5py.Dataset) or d.dtype.kind not in "fiu" or d.ndim != 2:
+            raise MapFormatError(f"{p}: '{SLAM_GROUP}/{name}' must be a 2-D real array")
+        a = np.asarray(d[()], dtype=np.float64)
+        if a.shape[1] != 3 or a.shape[0] < 1 or not np.all(np.isfinite(a)):
+            raise MapFormatError(
+                f"{p}: '{SLAM_GROUP}/{name}' must be finite, shape (n_poses, 3), got {a.shape}"
+            )
+        arrays[name] = a
+    sigma = arrays.get("sigma")
+    if sigma is not None and (sigma.shape != arrays["pose"].shape or np.any(sigma < 0)):
+        raise MapFormatError(f"{p}: '{SLAM_GROUP}/sigma' must be >= 0, shaped as 'pose'")
+    backend = text_attr(g.attrs, "backend") if "backend" in g.attrs else ""
+    return SlamContent(pose=arrays["pose"], sigma=sigma, backend=backend)
 
 
 def _origin(d: Any, p: str) -> tuple[float, float]:
@@ -253,4 +313,5 @@ def read_map_content(path: str | os.PathLike[str]) -> MapContent:
             source_dataset=text_attr(f.attrs, "source_dataset"),
             source_sha256=text_attr(f.attrs, "source_sha256"),
             walls=_table(f, p, "walls", WALL_DTYPES, "wall") if "walls" in f else None,
+            slam=_slam(f, p),
         )

@@ -43,6 +43,7 @@ _GROUPS = (
     "gwogm.scenario_cmds",
     "gwogm.simulate_cmds",
     "gwogm.map_cmds",
+    "gwogm.slam_cmds",
     "gwogm.score_cmds",
     "gwogm.run_cmds",
     "gwogm.validate_cmds",

@@ -17,6 +17,7 @@ from gwcore.map_file import (
     MAP_FORMAT,
     MAP_FORMAT_VERSION,
     MapContent,
+    SlamContent,
     read_map_content,
     write_map_content,
 )
@@ -48,6 +49,13 @@ class OccupancyMap:
     walls : Walls or None
         Wall segments fitted to the occupied cells (:mod:`ogm.walls`); None for a map
         file written without them.
+    slam_pose : (P, 3) float or None
+        The corrected poses the map was built from (``gwogm slam``, docs/slam.md); None
+        for a map built from the dataset's poses.
+    slam_sigma : (P, 3) float or None
+        Their marginal stds (x m, y m, heading rad).
+    slam_backend : str
+        The SLAM back end's name ("" without SLAM).
     """
 
     log_odds: np.ndarray
@@ -57,6 +65,9 @@ class OccupancyMap:
     source_dataset: str
     source_sha256: str
     walls: Walls | None = None
+    slam_pose: np.ndarray | None = None
+    slam_sigma: np.ndarray | None = None
+    slam_backend: str = ""
 
     @property
     def probability(self) -> np.ndarray:
@@ -76,6 +87,9 @@ def write_map(m: OccupancyMap, path: str | os.PathLike[str]) -> None:
             source_dataset=m.source_dataset,
             source_sha256=m.source_sha256,
             walls=None if m.walls is None else m.walls.columns(),
+            slam=None
+            if m.slam_pose is None
+            else SlamContent(pose=m.slam_pose, sigma=m.slam_sigma, backend=m.slam_backend),
         ),
         path,
     )
@@ -106,4 +120,7 @@ def read_map(path: str | os.PathLike[str]) -> OccupancyMap:
         source_dataset=c.source_dataset,
         source_sha256=c.source_sha256,
         walls=None if c.walls is None else Walls.from_columns(c.walls),
+        slam_pose=None if c.slam is None else c.slam.pose,
+        slam_sigma=None if c.slam is None else c.slam.sigma,
+        slam_backend="" if c.slam is None else c.slam.backend,
     )

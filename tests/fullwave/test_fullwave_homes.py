@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-PACKAGES = ("gwcore", "scenarios", "gwsim", "fullwave", "ogm", "eval", "gwogm")
+PACKAGES = ("gwcore", "scenarios", "gwsim", "fullwave", "ogm", "gwslam", "eval", "gwogm")
 
 
 def _imports(path: Path) -> set[str]:
@@ -75,8 +75,9 @@ ALLOWED = {
     "gwsim": {"scenarios", "gwcore"},
     "fullwave": {"gwsim", "scenarios", "gwcore"},
     "ogm": {"gwcore"},
-    "eval": {"ogm", "gwsim", "scenarios", "gwcore"},
-    "gwogm": {"gwcore", "scenarios", "gwsim", "fullwave", "ogm", "eval"},
+    "gwslam": {"ogm", "gwcore"},
+    "eval": {"gwslam", "ogm", "gwsim", "scenarios", "gwcore"},
+    "gwogm": {"gwcore", "scenarios", "gwsim", "fullwave", "ogm", "gwslam", "eval"},
 }
 
 
@@ -86,3 +87,17 @@ def test_every_package_imports_only_what_design_md_allows() -> None:
         for p in _modules(pkg):
             used = {n.split(".")[0] for n in _imports(p)} & set(PACKAGES)
             assert used - {pkg} <= allowed, (p, sorted(used - {pkg} - allowed))
+
+
+def test_importing_ogm_or_gwslam_loads_no_estimation_library() -> None:
+    """gtsam and evo are the optional ``[slam]`` extra: ``import ogm`` never touches
+    them, and ``import gwslam`` imports gtsam only when a back end runs."""
+    code = (
+        "import sys, ogm, gwslam, gwslam.pipeline, eval.scores\n"
+        "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('gtsam', 'evo'))\n"
+        "print(','.join(bad))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True
+    )
+    assert out.stdout.strip() == ""

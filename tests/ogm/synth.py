@@ -108,10 +108,16 @@ def write_dataset(
     dead_zone: float = 0.0,
     seed: int = 0,
     scenario_toml: str | None = None,
+    true_poses: np.ndarray | None = None,
 ) -> Path:
-    """Write a minimal dataset of a rectangle plate; returns the path."""
+    """Write a minimal dataset of a rectangle plate; returns the path.
+
+    ``true_poses`` (P, 3): where the A-scans are taken (the waves see these), stored as
+    ``truth/pose`` (with ``with_truth``) while ``pose`` holds ``poses``, the believed
+    ones, as a drifting robot's dataset does (docs/errors.md)."""
     path = Path(path)
     poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+    waves = poses if true_poses is None else np.asarray(true_poses, np.float64).reshape(-1, 3)
     t = np.arange(int(round(duration * FS))) / FS
     arrs = np.asarray(arrangements, dtype=np.float64)
     nrx = len(RECEIVERS)
@@ -123,7 +129,7 @@ def write_dataset(
         ).split()
     }
     d_direct = [math.hypot(*off) for off in RECEIVERS]
-    for p, pose in enumerate(poses):
+    for p, pose in enumerate(waves):
         for a, arr in enumerate(arrs):
             for r in range(nrx):
                 ascan[p, a, r] += direct_amplitude * burst(t - d_direct[r] / C)
@@ -189,4 +195,6 @@ def write_dataset(
             g.create_dataset("kind", data=np.array(["outer"] * 4, dtype=object), dtype=str_dt)
             g["id"] = np.arange(4, dtype=np.int32)
             g["group"] = np.zeros(4, dtype=np.int32)
+            if true_poses is not None:
+                f["truth/pose"] = waves
     return path

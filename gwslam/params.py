@@ -1,0 +1,111 @@
+"""SLAM parameters with their units, defaults and the reasons for them (docs/slam.md).
+
+The defaults describe a magnetic-wheel crawler and the paper's ranging; they are what
+the estimator assumes, not what a simulated dataset was made with (the SLAM step never
+reads a scenario's ``[errors]`` or ``truth``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .errors import SlamInputError
+
+__all__ = ["SlamParams", "BACKENDS"]
+
+#: The estimation back ends, by the name ``gwogm slam --backend`` takes.
+BACKENDS = ("gtsam",)
+
+
+@dataclass(frozen=True)
+class SlamParams:
+    """What the estimator assumes about the odometry and the ranges.
+
+    Attributes
+    ----------
+    odometry_translation : float
+        m per sqrt(m) of travel: std of each body-frame coordinate of one step's
+        displacement, ``odometry_translation sqrt(d)``. Default 0.002 (lateral creep of
+        magnetic wheels, docs/errors.md).
+    odometry_scale : float
+        Std of the prior of the wheel-scale error, dimensionless: one unknown of the
+        whole run (the odometry reports ``1 + s`` times the distance), estimated with
+        the poses. Default 0.02 (the 1-2 % usually quoted for wheel odometry, the upper
+        end).
+    heading_rate_deg : float
+        deg per m, std of the prior of a constant heading-rate bias of the odometry (one
+        unknown of the run: unequal wheel radii turn a skid-steered crawler at a constant
+        rate per metre, Borenstein's systematic error), estimated with the poses.
+        Default 2.0.
+    odometry_heading_deg : float
+        deg per sqrt(m): std of one step's heading change, ``odometry_heading_deg
+        sqrt(d)``. Default 1.0 (a skid-steered crawler's encoder heading).
+    odometry_floor : float
+        m (and rad) added in quadrature to every step's std, so a zero-length step
+        still has a finite information. Default 1e-4.
+    range_sigma : float
+        m, std of one echo's range about the wall's. Default 0.002 (the paper's 1.7 mm,
+        section 4.2, rounded up for the sensor head's placement errors).
+    robust_k : float
+        Huber threshold of the range and odometry factors, in stds: an echo or a step
+        off by more counts linearly (a multiple the labels missed, a wheel slip).
+        Default 2.0.
+    wall_prior_angle_deg, wall_prior_range : float
+        deg and m, std of the weak prior that holds each wall near the line the wall
+        mapper fitted (a wall seen from one place only would otherwise be free to turn).
+        Defaults 10 and 0.1.
+    start_sigma : float
+        m and rad, std of the prior on the first pose, which defines the map frame (the
+        robot starts where it is placed; odometry drift is zero there). Default 1e-4.
+    tolerances : tuple of float
+        m, the wall mapper's ``wall_tolerance`` in each outer iteration (association
+        from coarse to fine: a drifted wall's echoes spread more than the final
+        tolerance). The last one is also the final map's tolerance when it equals the
+        mapping parameter; the map itself always uses the mapping parameters.
+        Default (0.032, 0.016, 0.008, 0.004, 0.004).
+    converged : float
+        m, stop the outer iterations early when no pose moved more than this in one.
+        Default 1e-4.
+    max_iterations : int
+        Levenberg-Marquardt iterations per solve. Default 100.
+    """
+
+    odometry_translation: float = 0.002
+    odometry_scale: float = 0.02
+    heading_rate_deg: float = 2.0
+    odometry_heading_deg: float = 1.0
+    odometry_floor: float = 1e-4
+    range_sigma: float = 0.002
+    robust_k: float = 2.0
+    wall_prior_angle_deg: float = 10.0
+    wall_prior_range: float = 0.1
+    start_sigma: float = 1e-4
+    tolerances: tuple[float, ...] = (0.032, 0.016, 0.008, 0.004, 0.004)
+    converged: float = 1e-4
+    max_iterations: int = 100
+
+    def __post_init__(self) -> None:
+        for name in (
+            "odometry_translation", "odometry_scale", "heading_rate_deg", "odometry_heading_deg",
+            "odometry_floor", "range_sigma", "robust_k", "wall_prior_angle_deg",
+            "wall_prior_range", "start_sigma", "converged",
+        ):  # fmt: skip
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise SlamInputError(f"SLAM parameter {name!r} = {v!r}: must be a finite number")
+            if v <= 0 and name not in ("odometry_translation", "odometry_scale"):
+                raise SlamInputError(f"SLAM parameter {name!r} = {v!r}: must be > 0")
+            if v < 0:
+                raise SlamInputError(f"SLAM parameter {name!r} = {v!r}: must be >= 0")
+        if not self.tolerances or not all(
+            isinstance(t, int | float) and math.isfinite(t) and t > 0 for t in self.tolerances
+        ):
+            raise SlamInputError(
+                f"SLAM parameter 'tolerances' = {self.tolerances!r}: must be one or more "
+                "positive lengths (m)"
+            )
+        if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int):
+            raise SlamInputError("SLAM parameter 'max_iterations' must be an int")
+        if self.max_iterations < 1:
+            raise SlamInputError("SLAM parameter 'max_iterations' must be at least 1")
