@@ -8,7 +8,8 @@ trajectory errors and the SLAM step's time::
 
     python -m eval.slam_study runs/v3-s*.h5 -o runs/slam-study
 
-writes ``study.json`` (one record per dataset), ``study.md`` (the table and the medians
+(``--slam-param NAME=VALUE`` sets a :class:`gwslam.SlamParams` field) writes
+``study.json`` (one record per dataset), ``study.md`` (the table and the medians
 per scenario) and, per dataset, ``NAME-trajectories.png`` and ``NAME-error.png``.
 """
 
@@ -29,8 +30,11 @@ from .trajectory_scores import trajectory_errors
 __all__ = ["study_one", "summarise", "main"]
 
 
-def study_one(path: str | Path, plots: Path | None = None) -> dict[str, Any]:
-    """The record of one dataset (module docstring)."""
+def study_one(
+    path: str | Path, plots: Path | None = None, slam_params: Any = None
+) -> dict[str, Any]:
+    """The record of one dataset (module docstring); ``slam_params`` a
+    :class:`gwslam.SlamParams` (default its defaults)."""
     import gwslam
     import ogm
 
@@ -42,7 +46,7 @@ def study_one(path: str | Path, plots: Path | None = None) -> dict[str, Any]:
     p = ogm.MappingParams.from_dataset(ds, model="wall")
     odo_map = ogm.build_map(ds, p)
     t0 = time.perf_counter()
-    slam_map, res = gwslam.slam_map(ds, p)
+    slam_map, res = gwslam.slam_map(ds, p, slam_params)
     seconds = time.perf_counter() - t0
     at_truth = dataclasses.replace(ds, pose=true)
     true_map = ogm.build_map(at_truth, p)
@@ -65,6 +69,8 @@ def study_one(path: str | Path, plots: Path | None = None) -> dict[str, Any]:
         "moved_rms_mm": float(np.sqrt(np.mean(moved**2)) * 1e3),
         "heading_rate_deg_per_m": float(np.degrees(res.heading_rate)),
         "scale": res.scale,
+        "heading_sigma_max_deg": float(np.degrees(res.pose_sigma[:, 2].max())),
+        "position_sigma_max_mm": float(res.pose_sigma[:, :2].max() * 1e3),
     }
     if plots is not None:
         from .plots import slam_error_figure, slam_trajectory_figure
@@ -122,12 +128,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("datasets", nargs="+", metavar="DATA.h5")
     ap.add_argument("-o", "--output", required=True, metavar="DIR")
     ap.add_argument("--no-plots", action="store_true")
+    ap.add_argument(
+        "--slam-param", action="append", default=[], metavar="NAME=VALUE",
+        help="a gwslam.SlamParams field (a number), e.g. odometry_heading_deg=0.1",
+    )  # fmt: skip
     args = ap.parse_args(argv)
+    import gwslam
+
+    sp = gwslam.SlamParams(**{k: float(v) for k, v in (a.split("=", 1) for a in args.slam_param)})
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     records = []
     for d in args.datasets:
-        records.append(study_one(d, None if args.no_plots else out))
+        records.append(study_one(d, None if args.no_plots else out, sp))
         print(f"{d}: done", flush=True)
     (out / "study.json").write_text(json.dumps(records, indent=1) + "\n", encoding="utf-8")
     table = summarise(records)

@@ -63,7 +63,8 @@ class SlamParams:
         from coarse to fine: a drifted wall's echoes spread more than the final
         tolerance). The last one is also the final map's tolerance when it equals the
         mapping parameter; the map itself always uses the mapping parameters.
-        Default (0.032, 0.016, 0.008, 0.004, 0.004).
+        Default (0.064, 0.032, 0.016, 0.008, 0.004, 0.004): the first is wider than
+        a few slips of a centimetre and the drift of a lab run.
     converged : float
         m, stop the outer iterations early when no pose moved more than this in one.
         Default 1e-4.
@@ -81,7 +82,7 @@ class SlamParams:
     wall_prior_angle_deg: float = 10.0
     wall_prior_range: float = 0.1
     start_sigma: float = 1e-4
-    tolerances: tuple[float, ...] = (0.032, 0.016, 0.008, 0.004, 0.004)
+    tolerances: tuple[float, ...] = (0.064, 0.032, 0.016, 0.008, 0.004, 0.004)
     converged: float = 1e-4
     max_iterations: int = 100
 
