@@ -135,7 +135,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     import gwslam
 
-    sp = gwslam.SlamParams(**{k: float(v) for k, v in (a.split("=", 1) for a in args.slam_param)})
+    given: dict[str, Any] = {k: float(v) for k, v in (a.split("=", 1) for a in args.slam_param)}
+    sp = gwslam.SlamParams(**given)
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     records = []
