@@ -23,7 +23,7 @@ from collections import deque
 from collections.abc import Generator, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -32,11 +32,16 @@ from gwcore.map_file import ECHO_DTYPES, ECHO_OPTIONAL_DTYPES
 
 from .dataset import Dataset
 from .errors import MappingInputError
-from .matched import Template, analytic_xcorr, make_template, noise_power
+from .matched import Template, _analytic_xcorr, analytic_xcorr, make_template, noise_power
+
+if TYPE_CHECKING:
+    from .baseband import BasebandPlan
 from .params import MappingParams
 
 __all__ = [
     "ECHO_COLUMNS",
+    "Bands",
+    "EchoExtractor",
     "EchoTable",
     "envelopes",
     "extract_echoes",
@@ -217,14 +222,25 @@ def normalisation(ds: Dataset, p: MappingParams) -> str:
     return "direct"
 
 
-def reference_level(ds: Dataset, p: MappingParams) -> float | None:
+def _bandpass_any(x: np.ndarray, fs: float, p: MappingParams, exact: bool) -> np.ndarray:
+    """:func:`bandpass` (``exact``) or its frequency-domain form
+    (:func:`ogm.baseband.bandpass_fft`, no SciPy)."""
+    if exact:
+        return bandpass(x, fs, p)
+    from .baseband import bandpass_fft
+
+    return bandpass_fft(x, fs, p.band_low, p.band_high, p.filter_order)
+
+
+def reference_level(ds: Dataset, p: MappingParams, *, exact: bool = False) -> float | None:
     """Envelope peak that maps to 0 dB (processed-envelope units of ``ascan``: the
     envelope of the band-passed A-scan correlated with the excitation), or None for
     per-A-scan normalisation to the direct signal.
 
     ``p.reference_value`` when ``normalise_to`` is ``"value"`` (or ``"auto"`` with a value
     given), else the envelope peak of the dataset's ``reference`` A-scan (``"auto"`` or
-    ``"reference"``).
+    ``"reference"``), band-passed in the frequency domain (:func:`ogm.baseband.
+    bandpass_fft`) or, with ``exact``, by :func:`bandpass` (the full-rate reference).
 
     Raises
     ------
@@ -237,8 +253,9 @@ def reference_level(ds: Dataset, p: MappingParams) -> float | None:
         return float(p.reference_value)  # type: ignore[arg-type]
     if source == "reference":
         assert ds.reference is not None
-        env, _ = envelopes(ds.reference, ds.excitation, ds.sample_rate, p)
-        peak = float(env.max())
+        ref = _bandpass_any(ds.reference, ds.sample_rate, p, exact)
+        (z,) = _analytic_xcorr(ref, [ds.excitation], None, numpy_fft=not exact)
+        peak = float(np.abs(z).max())
         if not peak > 0:
             raise MappingInputError(f"{ds.path}: the 'reference' A-scan is all zero")
         return peak
@@ -252,17 +269,17 @@ def reference_level(ds: Dataset, p: MappingParams) -> float | None:
 #: The former private name of :func:`reference_level` (eval/signal_plots.py uses it).
 
 
-def _template(ds: Dataset, p: MappingParams) -> Template | None:
-    """The template of the two-echo fit (the dataset's reference echo, band-passed),
-    when ``p.resolve_overlaps`` and the file has a reference."""
+def _template(ds: Dataset, p: MappingParams, exact: bool = False) -> Template | None:
+    """The template of the two-echo fit (the dataset's reference echo, band-passed as in
+    :func:`reference_level`), when ``p.resolve_overlaps`` and the file has a reference."""
     if not p.resolve_overlaps or ds.reference is None:
         return None
     assert p.group_velocity is not None
-    ref = bandpass(ds.reference, ds.sample_rate, p)
+    ref = _bandpass_any(ds.reference, ds.sample_rate, p, exact)
     if not np.abs(ref).max() > 0:
         raise MappingInputError(f"{ds.path}: the 'reference' A-scan is all zero")
     d_ref = float(ds.attrs.get("reference_distance", 1.0))
-    return make_template(ref, 2.0 * d_ref / p.group_velocity)
+    return make_template(ref, 2.0 * d_ref / p.group_velocity, numpy_fft=not exact)
 
 
 def _split(
@@ -390,6 +407,8 @@ class _Setup:
     two_sided : bool
         Read a peak both receivers hear at once as one echo on each side
         (:func:`_two_sided`).
+    plan : BasebandPlan or None
+        The baseband transform (:mod:`ogm.baseband`); None on the full-rate path.
     """
 
     receivers: tuple[int, int]
@@ -407,6 +426,7 @@ class _Setup:
     threshold: float
     per_direction: int
     two_sided: bool = False
+    plan: BasebandPlan | None = None
 
 
 def _receiver_pair(ds: Dataset) -> tuple[tuple[int, int], np.ndarray]:
@@ -435,9 +455,10 @@ def _window(t: float, half: float, t0: float, fs: float) -> tuple[int, int]:
     return max(0, int((t - half - t0) * fs)), int((t + half - t0) * fs) + 1
 
 
-def _setup(ds: Dataset, p: MappingParams) -> _Setup:
+def _setup(ds: Dataset, p: MappingParams, exact: bool = True) -> _Setup:
     """The constants of an extraction: receiver geometry, gates, normalisation and
-    template (``p`` resolved, :meth:`MappingParams.resolved`).
+    template (``p`` resolved, :meth:`MappingParams.resolved`) and, unless ``exact``, the
+    baseband transform.
 
     Raises
     ------
@@ -454,8 +475,16 @@ def _setup(ds: Dataset, p: MappingParams) -> _Setup:
     t_direct = np.hypot(rx[:, 0], rx[:, 1]) / c  # s, per receiver
     gate_t = max(p.dead_zone, float(t_direct.max()) + burst)
     direct = (_window(t_direct[i1], burst, t0, fs), _window(t_direct[i2], burst, t0, fs))
-    ref = reference_level(ds, p)
-    tpl = _template(ds, p)
+    ref = reference_level(ds, p, exact=exact)
+    tpl = _template(ds, p, exact)
+    plan = None
+    if not exact:
+        from .baseband import make_plan
+
+        plan = make_plan(
+            int(ds.ascan.shape[-1]), fs, ds.excitation, (p.band_low, p.band_high, p.filter_order),
+            None if tpl is None else (tpl.wave, tpl.shift(fs)),
+        )  # fmt: skip
     if ref is None and p.dead_zone >= float(t_direct.min()) + burst:
         raise MappingInputError(
             f"{ds.path}: the direct signal lies in the dead zone ({p.dead_zone} s) and the "
@@ -477,6 +506,7 @@ def _setup(ds: Dataset, p: MappingParams) -> _Setup:
         threshold=p.threshold,
         per_direction=p.echoes_per_direction,
         two_sided=bool(p.two_sided),
+        plan=plan,
     )
 
 
@@ -659,13 +689,26 @@ def _rows(
     """The rows of one beam's paired echoes (:func:`_pair`): forward first, each side
     by range (m) and cut to ``per_direction``; the SNR (dB) from the noise RMS of the
     receiver that heard the echo first."""
+    return _rows_of(s, beam.pose, beam.arrangement, beam.noise, found, levels)
+
+
+def _rows_of(
+    s: _Setup,
+    pose: int,
+    arrangement: int,
+    noise_rms: np.ndarray,
+    found: list[tuple[int, float, float, float, float, int]],
+    levels: tuple[float, float],
+) -> list[_Row]:
+    """:func:`_rows` of a beam given by its pose, arrangement and noise RMS per receiver
+    (processed-envelope units)."""
     rows: list[_Row] = []
     for direction in (1, -1):
         sel = sorted((e for e in found if e[0] == direction), key=lambda e: e[1])
         for _, z, t1, t2, amp, first in sel[: s.per_direction]:
-            noise = float(beam.noise[s.receivers[first]]) / levels[first]
+            noise = float(noise_rms[s.receivers[first]]) / levels[first]
             snr = 20.0 * math.log10(amp / noise) if noise > 0 else math.inf
-            rows.append((beam.pose, beam.arrangement, direction, z, amp, t1, t2, snr))
+            rows.append((pose, arrangement, direction, z, amp, t1, t2, snr))
     return rows
 
 
@@ -683,22 +726,29 @@ def _beam_rows(ds: Dataset, s: _Setup, beam: _Beam) -> list[_Row]:
     return _rows(s, beam, found, levels)
 
 
-def _echo_table(ds: Dataset, rows: list[_Row]) -> EchoTable:
+def _echo_table(
+    ds: Dataset, rows: list[_Row], poses: np.ndarray | None = None, first: int = 0
+) -> EchoTable:
     """The echo table of the rows, with the generator's world position (m) and the
-    beam's world direction (rad, + pi backward, wrapped to (-pi, pi]) of each."""
+    beam's world direction (rad, + pi backward, wrapped to (-pi, pi]) of each; the pose
+    of row pose ``k`` is ``poses[k - first]`` (default ``ds.pose``)."""
     cols = [list(c) for c in zip(*rows, strict=True)] if rows else [[] for _ in _ROW_COLUMNS]
     table: dict[str, Any] = dict(zip(_ROW_COLUMNS, cols, strict=True))
     pose = np.asarray(table["pose"], dtype=np.intp)
     arr = np.asarray(table["arrangement"], dtype=np.intp)
     back = np.asarray(table["direction"], dtype=np.int64) < 0
-    gen = sensor_to_world(ds.pose, ds.arrangement, ds.generator_offset)[pose, arr]
-    beam = beam_angles(ds.pose, ds.arrangement)[pose, arr]
+    where = ds.pose if poses is None else np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+    at = pose - (0 if poses is None else first)
+    gen = sensor_to_world(where, ds.arrangement, ds.generator_offset)[at, arr]
+    beam = beam_angles(where, ds.arrangement)[at, arr]
     table["x"], table["y"] = gen[:, 0], gen[:, 1]
     table["theta"] = wrap_angle(beam + np.where(back, math.pi, 0.0))
     return EchoTable.from_columns(table)
 
 
-def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTable:
+def extract_echoes(
+    ds: Dataset, params: MappingParams | None = None, *, exact: bool = False
+) -> EchoTable:
     """Echoes of every A-scan of a dataset.
 
     Parameters
@@ -707,6 +757,13 @@ def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTabl
         From :func:`ogm.read_dataset`. Needs exactly two receivers.
     params : MappingParams, optional
         Defaults: :meth:`MappingParams.from_dataset`.
+    exact : bool
+        False (default): at a complex baseband (:class:`EchoExtractor`,
+        :mod:`ogm.baseband`). True: the full-rate reference, every step on every sample
+        (the recursive band-pass, full-length inverse FFTs, the peak search of
+        ``scipy.signal.find_peaks``); several times slower, the same echoes within
+        rounding of the baseband's differences (docs/mapping.md, "Echo extraction at
+        baseband").
 
     Returns
     -------
@@ -720,13 +777,206 @@ def extract_echoes(ds: Dataset, params: MappingParams | None = None) -> EchoTabl
         the dead zone with no reference to normalise to, or a parameter out of range.
     """
     p = (params or MappingParams.from_dataset(ds)).resolved(ds)
-    s = _setup(ds, p)
     rows: list[_Row] = []
-    with contextlib.closing(_blocks(ds, p, s)) as blocks:
-        for block in blocks:
-            for beam in block.beams():
-                rows.extend(_beam_rows(ds, s, beam))
+    if exact:
+        s = _setup(ds, p)
+        with contextlib.closing(_blocks(ds, p, s)) as blocks:
+            for block in blocks:
+                for beam in block.beams():
+                    rows.extend(_beam_rows(ds, s, beam))
+        return _echo_table(ds, rows)
+    ex = EchoExtractor(ds, p)
+    with contextlib.closing(_baseband_blocks(ds, ex)) as blocks:
+        for first, bands in blocks:
+            rows.extend(ex.rows(bands, first))
     return _echo_table(ds, rows)
+
+
+@dataclass(frozen=True)
+class Bands:
+    """The baseband of a block of A-scans (:meth:`EchoExtractor.transform`): arrays
+    (k, A, R, M) complex128 of the excitation correlation (``exc``) and the matched
+    filter (``mf``, None without a template), and per A-scan (k, A, R) the robust noise
+    RMS of the correlation (``noise``, processed-envelope units) and the matched filter's
+    noise power (``mf_noise``, None without a template)."""
+
+    exc: np.ndarray
+    mf: np.ndarray | None
+    noise: np.ndarray
+    mf_noise: np.ndarray | None
+
+    @property
+    def poses(self) -> int:
+        return int(self.exc.shape[0])
+
+
+class EchoExtractor:
+    """Echo extraction a block of poses at a time, at a complex baseband.
+
+    What :func:`extract_echoes` runs over a dataset's blocks, for a caller that gets
+    A-scans a pose at a time (an online mapper)::
+
+        ex = EchoExtractor(ds, params)   # the header: geometry, excitation, reference
+        table = ex.extract(ascans, first_pose=k, poses=believed)  # ascans (k, A, R, T)
+
+    Only the header of ``ds`` is read (receiver geometry, time axis, excitation,
+    reference), never its A-scans or truth. :meth:`extract` is :meth:`transform` (one FFT
+    per A-scan, NumPy; safe to run on a worker thread) then :meth:`rows` (the peaks, the
+    two-echo fit and the pairing, compiled). Each block is processed alone, so the echoes
+    of a pose do not depend on how the poses are grouped into blocks.
+
+    Raises
+    ------
+    MappingInputError
+        As :func:`extract_echoes`.
+    """
+
+    def __init__(self, ds: Dataset, params: MappingParams | None = None) -> None:
+        self.ds = ds
+        self.params = (params or MappingParams.from_dataset(ds)).resolved(ds)
+        self.setup = _setup(ds, self.params, exact=False)
+
+    def transform(self, ascans: np.ndarray) -> Bands:
+        """The baseband of A-scans ``(k, A, R, T)`` (float, T the dataset's samples)."""
+        from .baseband import analytic_band
+
+        s = self.setup
+        plan = s.plan
+        assert plan is not None
+        a = np.asarray(ascans)
+        if a.ndim != 4 or a.shape[1:] != tuple(self.ds.ascan.shape[1:]):
+            raise MappingInputError(
+                f"A-scans of shape {a.shape}; expected (poses, "
+                f"{', '.join(str(v) for v in self.ds.ascan.shape[1:])})"
+            )
+        lead = a.shape[:-1]
+        exc_rows, mf_rows = [], []
+        flat = a.reshape(-1, a.shape[-1])
+        for i in range(0, flat.shape[0], _FFT_ROWS):  # bounded temporaries
+            e, m = analytic_band(plan, flat[i : i + _FFT_ROWS])
+            exc_rows.append(e)
+            if m is not None:
+                mf_rows.append(m)
+        exc = np.concatenate(exc_rows).reshape(*lead, plan.m) if exc_rows else np.empty((*lead, plan.m), complex)
+        mf = np.concatenate(mf_rows).reshape(*lead, plan.m) if mf_rows else None
+        used = -(-plan.n_t // plan.decimation)  # baseband samples within the record
+        zr = np.abs((exc[..., :used] * plan.phase[: used * plan.decimation : plan.decimation]).real)
+        noise = math.sqrt(2.0) * 1.4826 * np.median(zr, axis=-1, overwrite_input=True)
+        mf_noise = None
+        if mf is not None and s.template is not None:
+            p2 = np.abs(mf[..., :used]) ** 2
+            med = np.median(p2, axis=-1, overwrite_input=True)
+            mf_noise = np.asarray(med / (2.0 * math.log(2.0) * s.template.energy))
+        return Bands(exc=exc, mf=mf, noise=noise, mf_noise=mf_noise)
+
+    def rows(self, bands: Bands, first_pose: int = 0) -> list[_Row]:
+        """The echo rows (the table's first columns) of a transformed block whose first
+        pose is ``first_pose``."""
+        out: list[_Row] = []
+        for j, ia in itertools.product(range(bands.poses), range(bands.exc.shape[1])):
+            out.extend(self._beam(bands, j, ia, first_pose + j))
+        return out
+
+    def extract(
+        self, ascans: np.ndarray, first_pose: int = 0, poses: np.ndarray | None = None
+    ) -> EchoTable:
+        """The echo table of A-scans ``(k, A, R, T)`` of poses ``first_pose ..
+        first_pose + k - 1``; ``poses`` (k, 3) the believed poses (m, m, rad) that place
+        them (default the dataset's)."""
+        rows = self.rows(self.transform(ascans), first_pose)
+        return _echo_table(self.ds, rows, poses, first_pose)
+
+    def _beam(self, bands: Bands, j: int, ia: int, pose: int) -> list[_Row]:
+        from ._baseband_kernel import baseband_peaks, window_max
+
+        s = self.setup
+        plan = s.plan
+        assert plan is not None
+        exc = bands.exc[j, ia]
+        if s.reference is not None:
+            levels = (s.reference, s.reference)
+        else:
+            lv = []
+            for ir, (lo, hi) in zip(s.receivers, s.direct, strict=True):
+                hi = min(hi, plan.n_t)
+                lev = window_max(exc[ir], plan.taps, plan.decimation, lo, hi) if hi > lo else 0.0
+                if not lev > 0:
+                    raise MappingInputError(
+                        f"{self.ds.path}: pose {pose} arrangement {ia}: no direct signal to "
+                        "normalise to; give reference_value"
+                    )
+                lv.append(float(lev))
+            levels = (lv[0], lv[1])
+        peaks = []
+        for ir, level in zip(s.receivers, levels, strict=True):
+            idx, amp = baseband_peaks(
+                exc[ir], plan.taps, plan.decimation, plan.n_t, level, s.start, s.threshold,
+                max(1, s.distance),
+            )  # fmt: skip
+            peaks.append((s.t0 + idx / s.fs, amp))
+        (ta, aa), (tb, ab) = peaks
+        ta0, tb0 = ta, tb
+        if s.template is not None:
+            assert bands.mf is not None and bands.mf_noise is not None
+            mf, mfn = bands.mf[j, ia], bands.mf_noise[j, ia]
+            split = tuple(
+                self._split(mf[ir], float(mfn[ir]), t, a)
+                for ir, (t, a) in zip(s.receivers, peaks, strict=True)
+            )
+            (ta, aa), (tb, ab) = _agree(split[0], peaks[0], split[1], peaks[1], s.dmax)
+        was_split = (~np.isin(ta, ta0), ~np.isin(tb, tb0))
+        found = _pair(ta, aa, tb, ab, s.c, s.r1, s.r2, s.dmax, 0.5 / s.fs,
+                      two_sided=s.two_sided, split=was_split)  # fmt: skip
+        return _rows_of(s, pose, ia, bands.noise[j, ia], found, levels)
+
+    def _split(
+        self, q: np.ndarray, sigma2: float, t: np.ndarray, amp: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`_split` on the matched filter's baseband ``q``."""
+        if not t.size:
+            return t, amp
+        from ._baseband_kernel import baseband_split_peaks
+        from .matched import K_NOISE, K_REL, SCREEN
+
+        s, tpl, plan = self.setup, self.setup.template, self.setup.plan
+        assert tpl is not None and plan is not None
+        t_first = tpl.arrival(0.0, s.t0, s.fs)
+        idx = np.ascontiguousarray((np.asarray(t) - t_first) * s.fs, dtype=np.float64)
+        lo_sep, hi_sep, step = tpl.grid
+        split, res = baseband_split_peaks(
+            q, plan.taps, plan.phase, plan.decimation, plan.n_t, tpl.rho, tpl.width, lo_sep,
+            hi_sep, step, idx, s.threshold, sigma2, K_NOISE, K_REL, SCREEN,
+        )  # fmt: skip
+        ts = np.array(t, dtype=np.float64)
+        amps = np.array(amp, dtype=np.float64)
+        if split.any():
+            ts[split] = tpl.arrival(res[split, 0], s.t0, s.fs)
+            amps[split] = res[split, 1]
+        return ts, amps
+
+
+#: A-scans transformed together by EchoExtractor.transform (bounds its temporaries).
+_FFT_ROWS = 32
+
+
+def _baseband_blocks(ds: Dataset, ex: EchoExtractor) -> Generator[tuple[int, Bands], None, None]:
+    """The dataset's blocks of ``BLOCK_POSES`` poses, transformed (:meth:`EchoExtractor.
+    transform`), in pose order: ``PREFETCH`` worker threads read and transform the next
+    blocks while the caller picks the peaks of the current one (as :func:`_blocks`; every
+    block is processed alone, so the result does not depend on the threads)."""
+    chunks = ds.ascan.iter_chunks(BLOCK_POSES)
+    reader = _InOrder(chunks)
+    jobs = itertools.count()
+
+    def job(k: int) -> tuple[int, Bands] | None:
+        item = reader.read(k)
+        return None if item is None else (item[0], ex.transform(item[1]))
+
+    with contextlib.closing(chunks), ThreadPoolExecutor(max_workers=PREFETCH) as pool:
+        pending = deque(pool.submit(job, next(jobs)) for _ in range(PREFETCH))
+        while (done := pending.popleft().result()) is not None:
+            pending.append(pool.submit(job, next(jobs)))
+            yield done
 
 
 def _range(t: float, c: float, xr: float, yr: float, direction: int) -> float:

@@ -65,17 +65,33 @@ def analytic_xcorr(
     shift``, which may be negative); one zero-padded FFT of ``x`` (no circular wrap)
     shared by all; the analytic signal by removing negative frequencies and doubling
     positive ones."""
-    from scipy import fft as sfft
+    return _analytic_xcorr(x, templates, shifts, numpy_fft=False)
+
+
+def _analytic_xcorr(
+    x: np.ndarray, templates: list[np.ndarray], shifts: list[int] | None, *, numpy_fft: bool
+) -> list[np.ndarray]:
+    """:func:`analytic_xcorr` with SciPy's FFT (the full-rate reference) or NumPy's (the
+    baseband path, which imports no SciPy; the same up to rounding)."""
+    from .baseband import fast_len
 
     x = np.asarray(x, dtype=np.float64)
     ws = [np.asarray(w, dtype=np.float64) for w in templates]
     sh = list(shifts) if shifts is not None else [0] * len(ws)
     n_t = x.shape[-1]
-    n = sfft.next_fast_len(n_t + max(w.size for w in ws) + max(abs(v) for v in sh), real=False)
-    spec_x = sfft.rfft(x, n, axis=-1, workers=-1)
+    # scipy.fft.next_fast_len(..., real=False)
+    n = fast_len(n_t + max(w.size for w in ws) + max(abs(v) for v in sh), (2, 3, 5, 7, 11))
+    if numpy_fft:
+        spec_x = np.fft.rfft(x, n, axis=-1)
+        ifft = _analytic_ifft_np
+    else:
+        from scipy import fft as sfft
+
+        spec_x = sfft.rfft(x, n, axis=-1, workers=-1)
+        ifft = _analytic_ifft
     out = []
     for w, shift in zip(ws, sh, strict=True):
-        z = _analytic_ifft(spec_x, sfft.rfft(w, n), n)
+        z = ifft(spec_x, np.fft.rfft(w, n) if numpy_fft else sfft.rfft(w, n), n)
         c = np.empty((*z.shape[:-1], n_t), dtype=np.complex128)
         if shift > 0:  # lags -shift .. n_t - 1 - shift; negative ones wrap to the end
             m = min(shift, n_t)
@@ -102,6 +118,18 @@ def _analytic_ifft(spec_x: np.ndarray, spec_w: np.ndarray, n: int) -> np.ndarray
     analytic_spectrum(sx, np.ascontiguousarray(spec_w, dtype=np.complex128), n, full)
     z = sfft.ifft(full, axis=-1, workers=-1, overwrite_x=True)
     return np.asarray(z).reshape(*lead, n)
+
+
+def _analytic_ifft_np(spec_x: np.ndarray, spec_w: np.ndarray, n: int) -> np.ndarray:
+    """:func:`_analytic_ifft` with NumPy's FFT (no compiled kernel, no SciPy)."""
+    half = (n + 1) // 2
+    full = np.zeros((*spec_x.shape[:-1], n), dtype=np.complex128)
+    prod = spec_x[..., : n // 2 + 1] * np.conj(spec_w[: n // 2 + 1])
+    full[..., 0] = prod[..., 0]
+    full[..., 1:half] = 2.0 * prod[..., 1:half]
+    if n % 2 == 0:
+        full[..., n // 2] = prod[..., n // 2]
+    return np.fft.ifft(full, axis=-1)
 
 
 @dataclass(frozen=True)
@@ -152,14 +180,15 @@ class Template:
         return np.asarray(t0 + np.asarray(index) / fs + frac)
 
 
-def make_template(reference_bp: np.ndarray, t_ref: float) -> Template:
-    """:class:`Template` of a band-passed reference A-scan (from t = 0)."""
+def make_template(reference_bp: np.ndarray, t_ref: float, *, numpy_fft: bool = False) -> Template:
+    """:class:`Template` of a band-passed reference A-scan (from t = 0); ``numpy_fft``:
+    its autocorrelation with NumPy's FFT instead of SciPy's (no SciPy import)."""
     r = np.asarray(reference_bp, dtype=np.float64)
     a = np.abs(r)
     k = np.nonzero(a >= 1e-3 * a.max())[0]
     lo, hi = int(k[0]), int(k[-1]) + 1
     wave = r[lo:hi].copy()
-    (rho,) = analytic_xcorr(wave, [wave])
+    (rho,) = _analytic_xcorr(wave, [wave], None, numpy_fft=numpy_fft)
     p = np.abs(rho) ** 2
     above = np.nonzero(p >= 0.5 * p[0])[0]
     width = 2 * int(above[-1]) + 1 if above.size else 1
