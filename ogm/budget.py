@@ -6,9 +6,11 @@ command line compares it with a bound before it starts (``gwogm map --max-memory
 
 - A block is ``BLOCK_POSES`` poses of (A, R, T) samples (:data:`ogm.echoes.BLOCK_POSES`,
   what :func:`ogm.echoes.extract_echoes` reads at a time); ``1 + PREFETCH`` blocks are
-  alive at once, each as the float32 block read plus ``BLOCK_ARRAYS`` float64 arrays of
-  its size (band-passed signal, envelope, zero-phase signal, matched-filter output,
-  normalised envelope, a temporary).
+  alive at once, each as the float32 block read plus ``BASEBAND_ARRAYS`` complex128
+  arrays of its A-scans at the baseband's ``M`` samples (:mod:`ogm.baseband`: the
+  excitation correlation, the matched filter, the noise estimate's product and a
+  temporary), and one batch of ``ogm.echoes._FFT_ROWS`` A-scans is transformed at a time
+  (the float64 record, its spectrum and the two kept bands).
 - The grid is the largest extent the map can have (:func:`ogm.mapping.map_extent`
   without echoes: the believed generator positions grown by ``z_max``, then by
   ``margin``; the grid of :func:`ogm.mapping.grid_for` holds the generator positions and
@@ -25,16 +27,18 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from .echoes import BLOCK_POSES, PREFETCH
 
 if TYPE_CHECKING:
     from .dataset import Dataset
     from .params import MappingParams
 
-__all__ = ["BLOCK_ARRAYS", "GRID_ARRAYS", "map_memory"]
+__all__ = ["BASEBAND_ARRAYS", "GRID_ARRAYS", "baseband_samples", "map_memory"]
 
-#: float64 arrays of a block's size alive while it is processed.
-BLOCK_ARRAYS = 6
+#: complex128 arrays of (A-scans of a block) x (baseband samples) alive per block.
+BASEBAND_ARRAYS = 4
 #: float64 arrays of the grid's size alive while the map is built.
 GRID_ARRAYS = 6
 
@@ -55,9 +59,13 @@ def map_memory(ds: Dataset, params: MappingParams) -> int:
     """Bytes :func:`ogm.build_map` holds at once for ``ds`` and ``params``."""
     from .walls import fit_memory
 
+    from .echoes import _FFT_ROWS
+
     P, A, R, T = ds.ascan.shape
-    block = min(P, BLOCK_POSES) * A * R * T
-    blocks = (1 + PREFETCH) * block * (4 + BLOCK_ARRAYS * 8)
+    n, m = baseband_samples(ds, params)
+    rows = min(P, BLOCK_POSES) * A * R
+    blocks = (1 + PREFETCH) * rows * (4 * T + BASEBAND_ARRAYS * 16 * m)
+    blocks += min(rows, _FFT_ROWS) * (8 * T + 16 * (n // 2 + 1) + 2 * 16 * m)
     cells, w, h = _grid(ds, params)
     grid = cells * GRID_ARRAYS * 8
     walls = cells * 4 + fit_memory(cells, w, h)  # after the cones: the float32 log-odds
@@ -73,3 +81,18 @@ def tangent_memory(width: float, height: float, params: MappingParams) -> int:
     n_phi = 2 * math.pi / params.wall_angle_step
     n_rho = 2 * (0.5 * math.hypot(width, height) + params.z_max) / params.wall_range_step + 2
     return int(2 * 8 * n_phi * n_rho)
+
+
+def baseband_samples(ds: Dataset, params: MappingParams) -> tuple[int, int]:
+    """Samples of the padded FFT and of the baseband of ``ds`` (:func:`ogm.baseband.
+    make_plan`), without the matched filter's template (no record is read): its length
+    (the reference's, at most) is added to the padding, and the baseband keeps the
+    excitation's decimation."""
+    from .baseband import make_plan
+
+    T = int(ds.ascan.shape[-1])
+    plan = make_plan(T, ds.sample_rate, ds.excitation,
+                     (params.band_low, params.band_high, params.filter_order))  # fmt: skip
+    extra = 0 if ds.reference is None else int(np.asarray(ds.reference).size)
+    n = plan.n + extra + plan.decimation
+    return n, -(-n // plan.decimation)

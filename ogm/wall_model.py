@@ -255,12 +255,43 @@ def _fit_point(
     th: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], float]:
     """The point ``q`` (m) whose distances best match the ranges (least squares, from
-    the mean on-axis point), and the RMS misfit (m)."""
-    from scipy.optimize import least_squares
+    the mean on-axis point), and the RMS misfit (m).
 
-    q0 = np.array([np.mean(px + z * np.cos(th)), np.mean(py + z * np.sin(th))])
-    fit = least_squares(lambda q: np.hypot(px - q[0], py - q[1]) - z, q0)
-    return np.asarray(fit.x, dtype=np.float64), float(np.sqrt(np.mean(fit.fun**2)))
+    Levenberg-Marquardt on the residuals ``|p_i - q| - z_i`` (two unknowns; NumPy only,
+    so that mapping imports no SciPy), iterated until the step is below 1e-12 m: the
+    minimum ``scipy.optimize.least_squares`` finds from the same start, to its tolerance
+    (1e-8 relative; the tests compare the two)."""
+    q = np.array([np.mean(px + z * np.cos(th)), np.mean(py + z * np.sin(th))])
+
+    def resid(v: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        dx, dy = v[0] - px, v[1] - py
+        dist = np.hypot(dx, dy)
+        safe = np.maximum(dist, 1e-300)
+        return dist - z, np.stack([dx / safe, dy / safe], axis=1)
+
+    r, jac = resid(q)
+    cost = float(r @ r)
+    lam = 1e-3
+    for _ in range(200):
+        jtj, jtr = jac.T @ jac, jac.T @ r
+        scale = float(np.trace(jtj)) / 2.0 or 1.0
+        try:
+            step = np.linalg.solve(jtj + lam * scale * np.eye(2), -jtr)
+        except np.linalg.LinAlgError:
+            break
+        trial = q + step
+        r_t, jac_t = resid(trial)
+        cost_t = float(r_t @ r_t)
+        if cost_t <= cost:
+            q, r, jac, cost = trial, r_t, jac_t, cost_t
+            lam = max(lam / 10.0, 1e-12)
+            if float(np.hypot(*step)) < 1e-12:
+                break
+        else:
+            lam *= 10.0
+            if lam > 1e12:
+                break
+    return q, float(np.sqrt(np.mean(r**2)))
 
 
 class _Accumulator:
