@@ -6,6 +6,7 @@ the simulator. Pipeline::
     ds = read_dataset("data.h5")
     params = MappingParams.from_dataset(ds)      # [mapping] table of scenario_toml, if any
     echoes = extract_echoes(ds, params)          # EchoTable
+    ex = EchoExtractor(ds, params)               # the same, a block of poses at a time
     m = build_map(ds, params)                    # OccupancyMap
     write_map(m, "map.h5"); write_png(m, "map.png")
     write_ros_map(m, "map")                      # map.pgm + map.yaml
@@ -16,7 +17,7 @@ See ``docs/mapping.md``.
 from __future__ import annotations
 
 from .dataset import Dataset, Truth, read_dataset, sha256_of
-from .echoes import EchoTable, extract_echoes
+from .echoes import EchoExtractor, EchoTable, extract_echoes
 from .errors import DatasetFormatError, MappingInputError
 from .grid import FREE_P, OCCUPIED_P, GridSpec, classify, occupancy_masks, probability
 from .mapfile import OccupancyMap, read_map, write_map
@@ -31,6 +32,7 @@ __all__ = [
     "OCCUPIED_P",
     "Dataset",
     "DatasetFormatError",
+    "EchoExtractor",
     "EchoTable",
     "GridSpec",
     "MappingInputError",

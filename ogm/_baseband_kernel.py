@@ -255,7 +255,8 @@ def _q2(
     re = 0.0
     if dd < rho.size:
         re = (np.conj(c1) * np.conj(rho[dd]) * c2).real
-    num = e * (_a2(cache, have, a2c, q, taps, phase, d, k1) + _a2(cache, have, a2c, q, taps, phase, d, k2))
+    a_1 = _a2(cache, have, a2c, q, taps, phase, d, k1)
+    num = e * (a_1 + _a2(cache, have, a2c, q, taps, phase, d, k2))
     num -= 2.0 * re
     den = den2[dd]
     return num / den if den > 0 else -np.inf
@@ -440,7 +441,8 @@ def _split_one(
 @njit(cache=True, nogil=True)
 def _third(
     cache: np.ndarray, have: np.ndarray, a2c: np.ndarray, q: np.ndarray, taps: np.ndarray,
-    phase: np.ndarray, d: int, n: int, rho: np.ndarray, e: float, a1: int, a2: int, q2: float, sigma2: float,
+    phase: np.ndarray, d: int, n: int, rho: np.ndarray, e: float, a1: int, a2: int, q2: float,
+    sigma2: float,
     lo_sep: int, span: int, step: int, k_noise: float, k_rel: float,
 ) -> bool:  # fmt: skip
     """ogm._echo_kernel._third on the lazily computed output."""

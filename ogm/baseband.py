@@ -259,9 +259,7 @@ def make_plan(
     )  # fmt: skip
 
 
-def analytic_band(
-    plan: BasebandPlan, x: np.ndarray
-) -> tuple[np.ndarray, np.ndarray | None]:
+def analytic_band(plan: BasebandPlan, x: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
     """Baseband of the excitation correlation and of the matched filter of records ``x``
     (rows, ``plan.n_t``): (rows, ``plan.m``) complex128 each (the second None without a
     template): one real FFT per row, the kept bins weighted, one short inverse FFT each."""
@@ -270,7 +268,7 @@ def analytic_band(
         rows = rows.astype(np.float64)
     spec = np.fft.rfft(rows, plan.n, axis=-1)[:, plan.k_lo : plan.k_lo + plan.n_bins]
     kc = plan.k_c - plan.k_lo
-    out = []
+    out: list[np.ndarray | None] = []
     for w in (plan.weight_exc, plan.weight_mf):
         if w is None:
             out.append(None)
@@ -280,4 +278,5 @@ def analytic_band(
         y[:, : plan.n_bins - kc] = spec[:, kc:] * w[kc:]
         y[:, plan.m - kc :] = spec[:, :kc] * w[:kc]
         out.append(np.fft.ifft(y, axis=-1))  # w holds m / n: (1 / n) sum over the bins
+    assert out[0] is not None
     return out[0], out[1]

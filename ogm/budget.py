@@ -57,9 +57,8 @@ def _grid(ds: Dataset, params: MappingParams) -> tuple[float, float, float]:
 
 def map_memory(ds: Dataset, params: MappingParams) -> int:
     """Bytes :func:`ogm.build_map` holds at once for ``ds`` and ``params``."""
-    from .walls import fit_memory
-
     from .echoes import _FFT_ROWS
+    from .walls import fit_memory
 
     P, A, R, T = ds.ascan.shape
     n, m = baseband_samples(ds, params)

@@ -857,7 +857,7 @@ class EchoExtractor:
             exc_rows.append(e)
             if m is not None:
                 mf_rows.append(m)
-        exc = np.concatenate(exc_rows).reshape(*lead, plan.m) if exc_rows else np.empty((*lead, plan.m), complex)
+        exc = np.concatenate(exc_rows).reshape(*lead, plan.m)
         mf = np.concatenate(mf_rows).reshape(*lead, plan.m) if mf_rows else None
         used = -(-plan.n_t // plan.decimation)  # baseband samples within the record
         zr = np.abs((exc[..., :used] * plan.phase[: used * plan.decimation : plan.decimation]).real)

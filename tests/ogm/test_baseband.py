@@ -110,9 +110,22 @@ def test_baseband_echoes_are_the_stored_echo_table() -> None:
     with np.load(MAP) as z:
         x0, y0, x1, y1 = (float(v) for v in z["extent"])
         stored = ogm.EchoTable(
-            **{c: z[f"echo_{c}"] for c in ("pose", "arrangement", "direction", "range",
-                                           "amplitude", "t1", "t2", "snr_db", "x", "y",
-                                           "theta")}  # fmt: skip
+            **{
+                c: z[f"echo_{c}"]
+                for c in (
+                    "pose",
+                    "arrangement",
+                    "direction",
+                    "range",
+                    "amplitude",
+                    "t1",
+                    "t2",
+                    "snr_db",
+                    "x",
+                    "y",
+                    "theta",
+                )
+            }  # fmt: skip
         )
     p = MappingParams.from_dataset(ds, extent=(x0, y0, x1, y1), model="cone")
     _assert_same_echoes(stored, extract_echoes(ds, p))
@@ -206,7 +219,8 @@ def test_baseband_echo_table_of_simulated_fea_data(fea: ogm.Dataset) -> None:
     for pose, arr in np.ndindex(*fea.ascan.shape[:2]):
         sa = (a.pose == pose) & (a.arrangement == arr)
         sb = (b.pose == pose) & (b.arrangement == arr)
-        if np.any(np.abs(a.t1[sa] - a.t2[sa]) <= both) or np.any(np.abs(b.t1[sb] - b.t2[sb]) <= both):
+        together = np.any(np.abs(a.t1[sa] - a.t2[sa]) <= both)
+        if together or np.any(np.abs(b.t1[sb] - b.t2[sb]) <= both):
             left_out += 1
             continue
         compared += int(sa.sum())
@@ -219,3 +233,23 @@ def test_baseband_echo_table_of_simulated_fea_data(fea: ogm.Dataset) -> None:
     assert left_out <= 0.4 * n_beams
     assert compared > 40
     assert differ <= 0.01 * compared
+
+
+def test_mapping_imports_neither_scipy_signal_nor_optimize(tmp_path: Path) -> None:
+    """The map step (echo extraction at baseband, the wall model, the grid) runs on NumPy
+    and the compiled kernels: SciPy's signal and optimize packages (about 0.5 s and 130 MB
+    of a command's start) stay unimported. (numba itself may load scipy.linalg's BLAS.)"""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, ogm\n"
+        f"ds = ogm.read_dataset({str(DATASET)!r})\n"
+        "for model in ('wall', 'cone'):\n"
+        "    ogm.build_map(ds, ogm.MappingParams.from_dataset(ds, model=model))\n"
+        "print(sorted(m for m in sys.modules if m.startswith(('scipy.signal', 'scipy.optimize',"
+        " 'matplotlib'))))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, cwd=tmp_path)  # fmt: skip
+    assert out.stdout.strip() == "[]", out.stdout

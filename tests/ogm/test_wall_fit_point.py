@@ -20,7 +20,11 @@ def test_point_fit_is_scipys_least_squares() -> None:
         z = np.hypot(px - q[0], py - q[1]) + rng.normal(0, 2e-3, n)
         th = np.arctan2(q[1] - py, q[0] - px) + rng.normal(0, 0.1, n)
         q0 = np.array([np.mean(px + z * np.cos(th)), np.mean(py + z * np.sin(th))])
-        want = optimize.least_squares(lambda v: np.hypot(px - v[0], py - v[1]) - z, q0)
+
+        def resid(v: np.ndarray, px=px, py=py, z=z) -> np.ndarray:  # type: ignore[no-untyped-def]
+            return np.hypot(px - v[0], py - v[1]) - z
+
+        want = optimize.least_squares(resid, q0)
         got, rms = _fit_point(px, py, z, th)
         assert np.hypot(*(got - want.x)) < 1e-6  # m; SciPy stops at 1e-8 relative
         assert rms == pytest.approx(float(np.sqrt(np.mean(want.fun**2))), rel=1e-4, abs=1e-9)
