@@ -35,7 +35,13 @@ if TYPE_CHECKING:
     from .dataset import Dataset
     from .params import MappingParams
 
-__all__ = ["BASEBAND_ARRAYS", "GRID_ARRAYS", "baseband_samples", "map_memory"]
+__all__ = [
+    "BASEBAND_ARRAYS",
+    "GRID_ARRAYS",
+    "baseband_samples",
+    "extraction_memory",
+    "map_memory",
+]
 
 #: complex128 arrays of (A-scans of a block) x (baseband samples) alive per block.
 BASEBAND_ARRAYS = 4
@@ -57,18 +63,26 @@ def _grid(ds: Dataset, params: MappingParams) -> tuple[float, float, float]:
 
 def map_memory(ds: Dataset, params: MappingParams) -> int:
     """Bytes :func:`ogm.build_map` holds at once for ``ds`` and ``params``."""
-    from .echoes import _FFT_ROWS
     from .walls import fit_memory
+
+    blocks = extraction_memory(ds, params)
+    cells, w, h = _grid(ds, params)
+    grid = cells * GRID_ARRAYS * 8
+    walls = cells * 4 + fit_memory(cells, w, h)  # after the cones: the float32 log-odds
+    return int(blocks + max(grid, walls) + tangent_memory(w, h, params))
+
+
+def extraction_memory(ds: Dataset, params: MappingParams) -> int:
+    """Bytes the echo extraction (:func:`ogm.echoes.extract_echoes`) holds at once: the
+    blocks in flight and one batch of FFTs (the module docstring); flat in the number of
+    poses."""
+    from .echoes import _FFT_ROWS
 
     P, A, R, T = ds.ascan.shape
     n, m = baseband_samples(ds, params)
     rows = min(P, BLOCK_POSES) * A * R
     blocks = (1 + PREFETCH) * rows * (4 * T + BASEBAND_ARRAYS * 16 * m)
-    blocks += min(rows, _FFT_ROWS) * (8 * T + 16 * (n // 2 + 1) + 2 * 16 * m)
-    cells, w, h = _grid(ds, params)
-    grid = cells * GRID_ARRAYS * 8
-    walls = cells * 4 + fit_memory(cells, w, h)  # after the cones: the float32 log-odds
-    return int(blocks + max(grid, walls) + tangent_memory(w, h, params))
+    return int(blocks + min(rows, _FFT_ROWS) * (8 * T + 16 * (n // 2 + 1) + 2 * 16 * m))
 
 
 def tangent_memory(width: float, height: float, params: MappingParams) -> int:

@@ -253,3 +253,41 @@ def test_mapping_imports_neither_scipy_signal_nor_optimize(tmp_path: Path) -> No
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, cwd=tmp_path)  # fmt: skip
     assert out.stdout.strip() == "[]", out.stdout
+
+
+@pytest.mark.parametrize("poses", [2, 5])
+def test_extraction_memory_bounds_what_the_extraction_allocates(poses: int, tmp_path: Path) -> None:
+    """ogm.budget.extraction_memory against the peak of NumPy's allocations (tracemalloc)
+    while the echoes of the stored dataset's first ``poses`` poses are extracted; the
+    estimate does not grow past one block."""
+    import tracemalloc
+
+    import h5py
+
+    from ogm.budget import extraction_memory
+
+    src = ogm.read_dataset(DATASET)
+    path = tmp_path / "part.h5"
+    with h5py.File(DATASET, "r") as f, h5py.File(path, "w") as g:
+        for k, v in f.attrs.items():
+            g.attrs[k] = v
+        for name in f:
+            if name == "ascan":
+                g.create_dataset(name, data=f[name][:poses], chunks=(1, *f[name].shape[1:]))
+            elif name == "pose":
+                g.create_dataset(name, data=f[name][:poses])
+            else:
+                f.copy(f[name], g, name=name)
+    ds = ogm.read_dataset(path)
+    assert ds.ascan.shape[0] == poses and src.ascan.shape[0] == 5
+    p = MappingParams.from_dataset(ds).resolved(ds)
+    extract_echoes(ds, p)  # compiled kernels loaded before the measurement
+    tracemalloc.start()
+    try:
+        extract_echoes(ds, p)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    estimate = extraction_memory(ds, p)
+    assert peak <= estimate, (peak, estimate)
+    assert estimate <= 8 * peak  # an estimate, not a blanket
