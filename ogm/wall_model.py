@@ -338,9 +338,9 @@ class _Accumulator:
         are padding and hold no votes)."""
         sel = self.inside & rows[:, None]
         ph, rh = self.phi_bin[sel], self.rho_bin[sel]
-        for shift in (-1, 0, 1):
+        for shift in (-1, 0, 1):  # integer counts: the order of the additions is free
             flat = ph * self.nrho + (rh + shift) % self.nrho
-            self.acc -= -sign * np.bincount(flat, minlength=self.acc.size)
+            np.add.at(self.acc, flat, sign)  # touches only the voted cells
 
     def best(self, alive: NDArray[np.bool_]) -> tuple[float, float, float]:
         """(votes, phi rad, rho m) of the best cell of the live echoes' votes, each cell
