@@ -52,6 +52,7 @@ __all__ = [
     "fast_len",
     "butterworth_power",
     "make_plan",
+    "padded",
 ]
 
 #: Bins kept: where ``|H|^2 |E|`` (or ``|H|^2 |W|``) is at least this fraction of its peak.
@@ -92,6 +93,30 @@ def _check_band(fs: float, band_high: float) -> None:
         )
 
 
+def padded(x: np.ndarray, order: int) -> tuple[np.ndarray, int]:
+    """Records (last axis time) as ``scipy.signal.sosfiltfilt`` starts them, for a
+    filter in the frequency domain: odd extension by its ``padlen`` (``3 (2 order + 1)``
+    samples) at both ends, less the first extended value ``c0`` (its forward pass starts
+    in the steady state of a constant ``c0``, to which a band-pass answers nothing) times
+    a raised-cosine ramp from 1 to 0 over the record (so slow that the band-pass passes
+    none of it, 1e-9). The start of the zero-phase filtered result is then
+    ``sosfiltfilt``'s (1e-7 of the peak in the first 0.05 ms, against 0.3 with zero
+    padding); the end stays within 2e-3. Returns the padded records and ``padlen``."""
+    x = np.asarray(x, dtype=np.float64)
+    n_t = x.shape[-1]
+    pad = min(3 * (2 * order + 1), n_t - 2)
+    if pad < 1:
+        return x.copy(), 0
+    head = 2.0 * x[..., :1] - x[..., pad:0:-1]
+    tail = 2.0 * x[..., -1:] - x[..., -2 : -pad - 2 : -1]
+    ext = np.concatenate([head, x, tail], axis=-1)
+    size = ext.shape[-1]
+    a = min(1500, size // 8)
+    u = np.clip((np.arange(size) - a) / max(size - 2 * a, 1), 0.0, 1.0)
+    ext -= ext[..., :1] * (0.5 * (1.0 + np.cos(np.pi * u)))
+    return ext, pad
+
+
 def bandpass_fft(
     a: np.ndarray, fs: float, band_low: float, band_high: float, order: int
 ) -> np.ndarray:
@@ -100,12 +125,12 @@ def bandpass_fft(
     :func:`butterworth_power`; float64. The response of ``scipy.signal.sosfiltfilt``
     (:func:`ogm.echoes.bandpass`) away from the record's ends."""
     _check_band(fs, band_high)
-    x = np.asarray(a, dtype=np.float64)
-    n_t = x.shape[-1]
-    n = fast_len(2 * n_t)
+    n_t = np.asarray(a).shape[-1]
+    x, pad = padded(a, order)
+    n = fast_len(2 * x.shape[-1])
     spec = np.fft.rfft(x, n, axis=-1)
     spec *= butterworth_power(np.fft.rfftfreq(n, 1.0 / fs), band_low, band_high, order, fs)
-    return np.fft.irfft(spec, n, axis=-1)[..., :n_t]
+    return np.fft.irfft(spec, n, axis=-1)[..., pad : pad + n_t]
 
 
 def fast_len(n: int, primes: tuple[int, ...] = (2, 3, 5)) -> int:
@@ -150,6 +175,8 @@ class BasebandPlan:
         Interpolation kernel: ``q(m0 + r / D) = sum_t taps[r, t] q[m0 - L + 1 + t]``.
     phase : (n,) complex128
         ``exp(2 pi i k_c j / n)``, j = 0 .. n - 1.
+    order : int
+        The band-pass's Butterworth order (the records' padding, :func:`padded`).
     """
 
     n_t: int
@@ -164,6 +191,7 @@ class BasebandPlan:
     weight_mf: np.ndarray | None
     taps: np.ndarray
     phase: np.ndarray
+    order: int = 4
 
     @property
     def half_taps(self) -> int:
@@ -206,7 +234,8 @@ def make_plan(
     ex = np.asarray(excitation, dtype=np.float64)
     longest = ex.size if template is None else max(ex.size, template[0].size)
     shift = 0 if template is None else int(template[1])
-    need = n_t + longest + abs(shift)
+    pad = max(0, min(3 * (2 * order + 1), n_t - 2))  # the start of :func:`padded`
+    need = n_t + 2 * pad + longest + abs(shift)
     # the kept band, from the filters' magnitudes on a grid of the needed length
     n0 = fast_len(need)
     f0 = np.fft.rfftfreq(n0, 1.0 / fs)
@@ -240,20 +269,23 @@ def make_plan(
     f = k * (fs / n)
     h2 = butterworth_power(f, band_low, band_high, order, fs)
     scale = m / n
+    # the records enter padded by ``pad`` samples (:func:`padded`): index j + pad of the
+    # padded record is sample j
+    scale_k = scale * np.exp(2j * np.pi * ((k * pad) % n) / n)
     spec_e = np.fft.rfft(ex, n)[k]
-    weight_exc = (2.0 * scale) * h2 * np.conj(spec_e)
+    weight_exc = 2.0 * scale_k * h2 * np.conj(spec_e)
     weight_mf = None
     if template is not None:
         spec_w = np.fft.rfft(np.asarray(template[0], dtype=np.float64), n)[k]
         rot = np.exp(-2j * np.pi * ((k * shift) % n) / n)  # the template at lag -shift
-        weight_mf = (2.0 * scale) * h2 * np.conj(spec_w) * rot
+        weight_mf = 2.0 * scale_k * h2 * np.conj(spec_w) * rot
     kc = n_bins // 2
     fp = max(kc, n_bins - 1 - kc) / m
     j = np.arange(n, dtype=np.int64)
     phase = np.exp(2j * np.pi * (((k_lo + kc) * j) % n) / n)
     return BasebandPlan(
         n_t=int(n_t), fs=float(fs), n=int(n), m=int(m), decimation=int(decimation),
-        k_lo=int(k_lo), n_bins=int(n_bins), k_c=int(k_lo + kc),
+        k_lo=int(k_lo), n_bins=int(n_bins), k_c=int(k_lo + kc), order=int(order),
         weight_exc=weight_exc, weight_mf=weight_mf, taps=_kaiser_taps(decimation, fp),
         phase=phase,
     )  # fmt: skip
@@ -263,9 +295,7 @@ def analytic_band(plan: BasebandPlan, x: np.ndarray) -> tuple[np.ndarray, np.nda
     """Baseband of the excitation correlation and of the matched filter of records ``x``
     (rows, ``plan.n_t``): (rows, ``plan.m``) complex128 each (the second None without a
     template): one real FFT per row, the kept bins weighted, one short inverse FFT each."""
-    rows = np.asarray(x).reshape(-1, plan.n_t)
-    if rows.dtype != np.float64:
-        rows = rows.astype(np.float64)
+    rows, _ = padded(np.asarray(x).reshape(-1, plan.n_t), plan.order)
     spec = np.fft.rfft(rows, plan.n, axis=-1)[:, plan.k_lo : plan.k_lo + plan.n_bins]
     kc = plan.k_c - plan.k_lo
     out: list[np.ndarray | None] = []

@@ -29,10 +29,10 @@ Tolerances instead of bit identity (stated here, measured at the commit that set
   differed from the fixture by rounding: 1560 of 260 400 cells, at most 2.4e-7 in
   log-odds, and the full-rate echoes by 3e-12 mm. ``ROUNDING`` bounds both.
 - The default extraction runs at a complex baseband (:mod:`ogm.baseband`); its echoes
-  are the stored ones within 0.0016 mm of range and 1e-5 dB of amplitude (the issue's
+  are the stored ones within 0.005 mm of range and 2e-5 dB of amplitude (the issue's
   tolerance: 0.05 mm, 0.1 dB), and the map built from them differs from the fixture by
-  more than ``ROUNDING`` in 10 cells (cells on the edge of an echo's arc, which a range
-  moved by 1.6 um takes in or out), 4 of them changing class. The full-rate reference
+  more than ``ROUNDING`` in 17 cells (cells on the edge of an echo's arc, which a range
+  moved by a few um takes in or out), 5 of them changing class. The full-rate reference
   (``exact=True``) keeps reproducing the fixture within rounding.
 """
 
@@ -145,7 +145,7 @@ def test_the_fixture_is_what_the_docstring_says(
 def test_cone_map_of_the_stored_dataset(ds: ogm.Dataset, stored: dict[str, np.ndarray]) -> None:
     m = ogm.build_map(ds, _params(ds, stored))
     _assert_same_echoes(m.echoes, stored, exact=False)
-    _assert_same_map(m, stored, moved=12, reclassified=6)
+    _assert_same_map(m, stored, moved=24, reclassified=8)
 
 
 def test_cone_map_of_the_stored_dataset_full_rate_extraction(
