@@ -34,9 +34,9 @@ validate: install  ## full-wave validation of the ray model (slow)
 	$(BIN)/gwogm validate --all -o validation
 
 lint: install  ## ruff and mypy
-	$(BIN)/ruff check gwcore gwsim fullwave scenarios ogm eval gwogm tests benchmarks conftest.py
-	$(BIN)/ruff format --check gwcore gwsim fullwave scenarios ogm eval gwogm tests benchmarks conftest.py
-	$(BIN)/mypy gwcore gwsim fullwave scenarios ogm eval gwogm
+	$(BIN)/ruff check gwcore gwsim fullwave scenarios ogm eval explore gwogm tests benchmarks conftest.py
+	$(BIN)/ruff format --check gwcore gwsim fullwave scenarios ogm eval explore gwogm tests benchmarks conftest.py
+	$(BIN)/mypy gwcore gwsim fullwave scenarios ogm eval explore gwogm
 
 clean:  ## remove the virtual environment and caches
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache

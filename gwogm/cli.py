@@ -47,6 +47,7 @@ _GROUPS = (
     "gwogm.run_cmds",
     "gwogm.validate_cmds",
     "gwogm.suite_cmds",
+    "gwogm.explore_cmds",
 )
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -22,7 +23,7 @@ from .params import MappingParams
 from .walls import Walls, fit_walls
 
 if TYPE_CHECKING:
-    from .wall_model import Wall
+    from .wall_model import Wall, WallSet
 
 __all__ = [
     "Cones",
@@ -30,6 +31,7 @@ __all__ = [
     "grid_for",
     "map_extent",
     "build_map",
+    "map_layers",
     "map_file",
     "apply_cones_to_grid",
     "occupied_evidence",
@@ -311,6 +313,39 @@ def apply_cones_to_grid(
     return total
 
 
+def map_layers(
+    table: EchoTable,
+    cones: Cones,
+    params: MappingParams,
+    *,
+    z_ref: float,
+    edge_units: bool,
+    grid_of: Callable[[EchoTable, WallSet], GridSpec],
+) -> tuple[EchoTable, GridSpec, np.ndarray, int, Walls]:
+    """The map of an echo table and its cones, the part of :func:`build_map` after the
+    echoes: label the echoes and find the walls (:func:`ogm.wall_model.extract_walls`),
+    then the log-odds of ``params.model`` on the grid ``grid_of(labelled echoes,
+    walls)``. Returns (labelled echoes, grid, log-odds, cell updates, walls).
+    ``params`` resolved; ``z_ref`` m, the reference echo's distance; ``edge_units``:
+    amplitudes re a free edge's echo (:func:`ogm.echoes.normalisation` not "direct").
+    :class:`ogm.online.OnlineMapper` calls it with its fixed grid."""
+    from .wall_model import extract_walls
+
+    p = params
+    found = extract_walls(table, cones, p, z_ref=z_ref, edge_units=edge_units)
+    table = dataclasses.replace(table, label=found.labels)
+    grid = grid_of(table, found)
+    if p.model == "cone":
+        log_odds = grid.zeros(p.l0)
+        n = apply_cones_to_grid(log_odds, grid, cones, p)
+        walls = fit_walls(log_odds, grid)
+    else:
+        log_odds, n = _wall_log_odds(grid, cones, found.segments, found.walls, p)
+        walls = Walls.from_segments(found.segments, [w.support.size for w in found.walls],
+                                    [w.residual for w in found.walls])  # fmt: skip
+    return table, grid, log_odds, n, walls
+
+
 def build_map(
     ds: Dataset, params: MappingParams | None = None, *, echoes: EchoTable | None = None
 ) -> OccupancyMap:
@@ -332,25 +367,19 @@ def build_map(
     -------
     OccupancyMap
     """
-    from .wall_model import extract_walls
-
     p = (params or MappingParams.from_dataset(ds)).resolved(ds)
     table = echoes if echoes is not None else extract_echoes(ds, p)
     cones = cones_of(ds, table, p)
-    found = extract_walls(
-        table, cones, p, z_ref=_reference_distance(ds), edge_units=normalisation(ds, p) != "direct"
-    )
-    table = dataclasses.replace(table, label=found.labels)
-    if p.model == "cone":
-        grid = grid_for(ds, table, p)
-        log_odds = grid.zeros(p.l0)
-        n = apply_cones_to_grid(log_odds, grid, cones, p)
-        walls = fit_walls(log_odds, grid)
-    else:
-        grid = _wall_grid(ds, found.segments, found.points, p)
-        log_odds, n = _wall_log_odds(grid, cones, found.segments, found.walls, p)
-        walls = Walls.from_segments(found.segments, [w.support.size for w in found.walls],
-                                    [w.residual for w in found.walls])  # fmt: skip
+
+    def grid_of(labelled: EchoTable, found: WallSet) -> GridSpec:
+        if p.model == "cone":
+            return grid_for(ds, labelled, p)
+        return _wall_grid(ds, found.segments, found.points, p)
+
+    table, grid, log_odds, n, walls = map_layers(
+        table, cones, p, z_ref=_reference_distance(ds),
+        edge_units=normalisation(ds, p) != "direct", grid_of=grid_of,
+    )  # fmt: skip
     attrs = p.as_attrs()
     attrs["cell_updates"] = n
     return OccupancyMap(

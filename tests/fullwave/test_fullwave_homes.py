@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-PACKAGES = ("gwcore", "scenarios", "gwsim", "fullwave", "ogm", "eval", "gwogm")
+PACKAGES = ("gwcore", "scenarios", "gwsim", "fullwave", "ogm", "eval", "explore", "gwogm")
 
 
 def _imports(path: Path) -> set[str]:
@@ -43,7 +43,13 @@ def test_matplotlib_is_imported_only_by_the_plots_modules() -> None:
         for p in _modules(pkg)
         if any(n.split(".")[0] == "matplotlib" for n in _imports(p))
     }
-    assert users == {"gwsim/plots.py", "fullwave/plots.py", "ogm/plots.py", "eval/plots.py"}
+    assert users == {
+        "gwsim/plots.py",
+        "fullwave/plots.py",
+        "ogm/plots.py",
+        "eval/plots.py",
+        "explore/plots.py",
+    }
 
 
 def test_the_simulator_never_imports_fullwave() -> None:
@@ -76,7 +82,8 @@ ALLOWED = {
     "fullwave": {"gwsim", "scenarios", "gwcore"},
     "ogm": {"gwcore"},
     "eval": {"ogm", "gwsim", "scenarios", "gwcore"},
-    "gwogm": {"gwcore", "scenarios", "gwsim", "fullwave", "ogm", "eval"},
+    "explore": {"eval", "ogm", "gwsim", "scenarios", "gwcore"},
+    "gwogm": {"gwcore", "scenarios", "gwsim", "fullwave", "ogm", "eval", "explore"},
 }
 
 
