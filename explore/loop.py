@@ -128,7 +128,9 @@ def _plan_params(s: Scenario, session: Session, p: ExploreParams) -> PlanParams:
         heading=heading,
         arrangements=tuple(float(a) for a in np.deg2rad(s.robot.arrangements_deg)),
         beta=float(mp.beta),
-        reach=min(float(mp.z_max), 2.0 * session.params.reach),
+        # what one pose can reveal of unknown cells: a cone without an echo sweeps the
+        # live map free this far (an echo, beyond, is not foreseen)
+        reach=min(float(mp.z_max), session.params.live_no_echo_range or float(mp.z_max)),
         min_gain=p.min_gain,
         unknown_clearance=0.015,
     )

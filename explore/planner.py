@@ -17,8 +17,10 @@ poses or the A-scans.
   the robot known-free cells are allowed too (:meth:`Planner.escape`), so that a
   reflector seen after the robot came does not trap it.
 - Frontier: known-free cells beside (4-neighbour) an unknown cell; clusters are the
-  8-connected components. A *candidate* is a reachable traversable cell at most two
-  cells beyond ``unknown_clearance`` from an unknown cell (it faces a frontier).
+  8-connected components. A *candidate* is a traversable cell at most two cells beyond
+  ``unknown_clearance`` from an unknown cell (it faces a frontier), reachable, and at
+  least half a ``step`` of path from the robot (nearer, the beams would see what they
+  saw).
 - Gain of a candidate: the unknown area (m^2) its beams would cross, rays over
   ``[-beta, beta]`` about every beam direction (forward and backward of each
   arrangement at the fixed heading) up to ``reach`` or the first occupied cell
@@ -140,6 +142,7 @@ class Planner:
     params: PlanParams
     seed: int = 0
     swath: NDArray[np.bool_] = field(init=False)
+    _d_occ: NDArray[np.float64] = field(init=False, repr=False)
     goal: tuple[int, int] | None = field(init=False, default=None)
 
     def __post_init__(self) -> None:
@@ -184,7 +187,10 @@ class Planner:
         known = (free | self.swath) & ~occ
         unknown = ~occ & ~known
         res = self.grid.resolution
-        d_occ = ndimage.distance_transform_edt(~occ) * res if occ.any() else np.inf
+        d_occ = (
+            ndimage.distance_transform_edt(~occ) * res if occ.any() else np.full(occ.shape, np.inf)
+        )
+        self._d_occ = d_occ
         ny, nx = self.grid.shape
         border = (
             np.minimum(
@@ -214,9 +220,10 @@ class Planner:
 
     def escape(self, L: dict[str, NDArray[np.bool_]], r0: int, c0: int) -> NDArray[np.bool_]:
         """The cells a path may use from the robot's cell ``(r0, c0)``: the traversable
-        ones, and the known-free ones within ``clearance`` of the robot (a reflector seen
-        after the robot came may leave it closer than the clearance; it can still back
-        out the way its footprint is)."""
+        ones, and the known-free ones within ``clearance`` of the robot that are no
+        nearer a known reflector than the robot's cell (a reflector seen after the robot
+        came may leave it closer than the clearance: it can back away from it).
+        :meth:`layers` of the same map must have been called first."""
         trav = L["traversable"].copy()
         n = int(math.ceil(self.params.clearance / self.grid.resolution))
         ny, nx = self.grid.shape
@@ -224,7 +231,9 @@ class Planner:
         c, d = max(0, c0 - n), min(nx, c0 + n + 1)
         yy, xx = np.mgrid[a:b, c:d]
         near = np.hypot(yy - r0, xx - c0) * self.grid.resolution <= self.params.clearance
-        trav[a:b, c:d] |= near & L["known_free"][a:b, c:d]
+        # never nearer a known reflector than the robot is now
+        keep = self._d_occ[a:b, c:d] >= min(float(self._d_occ[r0, c0]), self.params.clearance)
+        trav[a:b, c:d] |= near & L["known_free"][a:b, c:d] & keep
         trav[r0, c0] = True
         return trav
 
@@ -271,8 +280,8 @@ class Planner:
         if not self.grid.contains(np.asarray(r0), np.asarray(c0)):
             return Plan(None, None, "the robot is outside the planning grid")
         cost, prev = path_costs(self.escape(L, r0, c0), r0, c0)
-        # the robot's own cell is no goal: sensing again there sees what it saw
-        cand = L["candidate_zone"] & np.isfinite(cost) & (cost > 0)
+        # a goal nearer than half a step is no move: the beams would see what they saw
+        cand = L["candidate_zone"] & np.isfinite(cost) & (cost * res >= 0.5 * P.step)
         rows, cols = np.nonzero(cand)
         if rows.size == 0:
             self.goal = None

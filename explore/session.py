@@ -75,7 +75,7 @@ class SessionParams:
     clearance: float | None = None
     model: str | None = None
     safety_margin: float = 0.02
-    live_no_echo_range: float | None = 0.5
+    live_no_echo_range: float | None = 0.25
 
 
 @dataclass
