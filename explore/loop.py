@@ -254,8 +254,8 @@ def write_run(run: ExploreRun, outdir: str | os.PathLike[str]) -> dict[str, Path
     files["data"].unlink(missing_ok=True)
     write_measurements(files["data"], s.sensor.header, s.measurements)
     omap = s.final_map(str(files["data"]))
-    write_map(omap, files["map"])  # type: ignore[arg-type]
-    write_png(omap, files["map_png"])  # type: ignore[arg-type]
+    write_map(omap, files["map"])
+    write_png(omap, files["map_png"])
     _write_path_csv(run, files["path"])
     write_frames(run.frames, s.live_grid, s.poses, files["frames"])
     with atomic_path(files["summary"]) as tmp:

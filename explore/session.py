@@ -29,6 +29,7 @@ from gwsim.errors import SimulationInputError
 from gwsim.sensor import Sensor
 from gwsim.simulate import PoseSimulator
 from ogm.grid import GridSpec, occupancy_masks
+from ogm.mapfile import OccupancyMap
 from ogm.online import OnlineMapper, grid_around
 from ogm.params import MappingParams
 from scenarios import Scenario
@@ -210,7 +211,7 @@ class Session:
         self.timings.append({"sense": t1 - t0, "update": t2 - t1})
         return True
 
-    def final_map(self, dataset_path: str | None = None) -> object:
+    def final_map(self, dataset_path: str | None = None) -> OccupancyMap:
         """The batch-equal map of every measurement (:attr:`ogm.online.OnlineMapper.map`),
         naming ``dataset_path`` as its source when given."""
         import dataclasses

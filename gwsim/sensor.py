@@ -17,6 +17,9 @@ scenario's own path gives the A-scans of ``simulate_dataset`` bit for bit
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any, NamedTuple
+
 import numpy as np
 import shapely
 from numpy.typing import NDArray
@@ -31,6 +34,17 @@ from .errors import SimulationInputError
 from .simulate import PoseSimulator
 
 __all__ = ["Sensor"]
+
+
+class _State(NamedTuple):
+    """The odometry's state after a pose: the stream's position, the first and last
+    believed poses, the heading error (rad) and the sum of the true steps (m)."""
+
+    bits: Mapping[str, Any]
+    first: NDArray[np.float64] | None
+    last: NDArray[np.float64] | None
+    eh: float
+    total: NDArray[np.float64]
 
 
 class _Odometry:
@@ -52,26 +66,36 @@ class _Odometry:
         self.eh = 0.0  # heading error of the last pose, rad
         self.sum = np.zeros(2)  # sum of the true steps, m
 
-    def true_pose(self, believed: NDArray[np.float64]) -> NDArray[np.float64] | None:
+    def true_pose(self, believed: NDArray[np.float64]) -> tuple[NDArray[np.float64] | None, _State]:
+        """The true pose of the next believed pose (None without drift) and the state
+        after it, which :meth:`commit` makes current (so that a refused move changes
+        nothing)."""
+        state = _State(self.rng.bit_generator.state, self.first, self.last, self.eh, self.sum)
         if not self.on:
-            return None
-        n = self.rng.standard_normal(3)
+            return None, state
+        rng = np.random.default_rng()
+        rng.bit_generator.state = self.rng.bit_generator.state
+        n = rng.standard_normal(3)
         if self.last is None:
-            self.first = self.last = believed.copy()
-            return believed.copy()
+            first = believed.copy()
+            return first, _State(rng.bit_generator.state, first, first, self.eh, self.sum)
         assert self.first is not None
         db = believed[:2] - self.last[:2]
         root = np.sqrt(np.hypot(db[0], db[1]))
         c, s = np.cos(self.eh), np.sin(self.eh)
         turned = np.array([c * db[0] - s * db[1], s * db[0] + c * db[1]])
         step = turned / (1.0 + self.scale) + self.st * root * n[:2]
-        self.sum = self.sum + step
-        self.eh = self.eh + self.sh * root * n[2]
-        self.last = believed.copy()
+        total = self.sum + step
+        eh = self.eh + self.sh * root * n[2]
         out = np.empty(3)
-        out[:2] = self.first[:2] + self.sum
-        out[2] = believed[2] + self.eh
-        return out
+        out[:2] = self.first[:2] + total
+        out[2] = believed[2] + eh
+        return out, _State(rng.bit_generator.state, self.first, believed.copy(), eh, total)
+
+    def commit(self, state: _State) -> None:
+        self.rng.bit_generator.state = state.bits
+        self.first, self.last = state.first, state.last
+        self.eh, self.sum = state.eh, state.total
 
 
 class Sensor:
@@ -176,9 +200,10 @@ class Sensor:
         if p.shape != (3,) or not np.all(np.isfinite(p)):
             raise SimulationInputError(f"pose must be 3 finite numbers (x, y, heading), got {pose}")
         index = self.count
-        true = self._odometry.true_pose(p)
+        true, state = self._odometry.true_pose(p)
         t = p if true is None else true
-        self._check_on_plate(index, t)
+        self._check_on_plate(index, t)  # a refused move leaves the sensor as it was
+        self._odometry.commit(state)
         self._believed.append(p.copy())
         self._true.append(t.copy())
         sim = self._sim

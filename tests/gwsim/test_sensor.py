@@ -56,3 +56,21 @@ def test_same_seed_and_poses_give_the_same_measurements_any_path() -> None:
         assert m1.true_pose is not None and np.array_equal(m1.true_pose, m2.true_pose)
     other = Sensor(s, seed=10).measure(poses[0])
     assert not np.array_equal(other.ascan, Sensor(s, seed=9).measure(poses[0]).ascan)
+
+
+def test_a_refused_move_leaves_the_sensor_as_it_was() -> None:
+    import pytest
+
+    from gwsim.errors import SimulationInputError
+
+    s = small(ERRORS)
+    a, b = Sensor(s, seed=4), Sensor(s, seed=4)
+    a.measure((0.2, 0.2, 0.0))
+    with pytest.raises(SimulationInputError, match="off the plate"):
+        a.measure((0.9, 0.2, 0.0))  # the plate ends at x = 0.6 m
+    got = a.measure((0.25, 0.2, 0.0))
+    b.measure((0.2, 0.2, 0.0))
+    want = b.measure((0.25, 0.2, 0.0))
+    assert got.index == want.index == 1
+    assert np.array_equal(got.ascan, want.ascan)
+    assert got.true_pose is not None and np.array_equal(got.true_pose, want.true_pose)
