@@ -24,7 +24,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-import scenarios
 from gwcore.atomic import atomic_path
 from gwcore.errors import InputError
 from gwcore.measurement import write_measurements
@@ -261,8 +260,3 @@ def write_run(run: ExploreRun, outdir: str | os.PathLike[str]) -> dict[str, Path
     with atomic_path(files["summary"]) as tmp:
         Path(tmp).write_text(json.dumps(run.summary(), indent=1) + "\n", encoding="utf-8")
     return files
-
-
-def load_scenario(name: str, overrides: dict[str, Any] | None = None) -> Scenario:
-    """A scenario by id or path (``scenarios.load``)."""
-    return scenarios.load(name, overrides or {})
