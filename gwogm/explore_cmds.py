@@ -9,7 +9,11 @@ from gwcore.outputs import OutputSet
 from . import options
 from .scenario_cmds import add_set_option, overrides_from, scenario_inputs
 
-__all__ = ["register"]
+__all__ = ["register", "PLANNERS"]
+
+#: ``explore.planner.PLANNERS``, written out so that building the parser does not import
+#: the planner (numba, scipy); tests/explore/test_explore_cli.py checks they agree.
+PLANNERS = ("frontier", "random-frontier", "gain")
 
 
 def _explore(args: argparse.Namespace) -> int:
@@ -61,8 +65,6 @@ def _explore(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from explore.planner import PLANNERS
-
     p = sub.add_parser(
         "explore", help="explore a simulated plate with a frontier planner (sense on demand)"
     )

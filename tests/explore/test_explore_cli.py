@@ -32,3 +32,10 @@ def test_bad_options_exit_2(
 def test_unknown_scenario_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["explore", "no-such-plate-v1", "-o", str(tmp_path / "run")]) == 2
     assert "no-such-plate-v1" in capsys.readouterr().err
+
+
+def test_the_parser_lists_the_planners_the_planner_has() -> None:
+    from explore.planner import PLANNERS
+    from gwogm.explore_cmds import PLANNERS as LISTED
+
+    assert LISTED == PLANNERS
