@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .dataset_file import AScans, DatasetContent, DatasetWriter
+from .dataset_file import AScans, DatasetContent, DatasetWriter, part_path
 from .dataset_file import Dataset as _Dataset
 from .dataset_schema import ARRIVAL_COLUMNS, check_ascan_block
 from .errors import InputError
@@ -127,7 +127,7 @@ def write_measurements(
             writer.write_pose(i, np.asarray(m.ascan, dtype=np.float32), _renumbered(m.arrivals, i))
     except BaseException:
         writer.close()
-        Path(f"{path}.part").unlink(missing_ok=True)
+        part_path(Path(path)).unlink(missing_ok=True)
         raise
     return writer.finish()
 
