@@ -13,7 +13,15 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = (
-    "gwcore", "scenarios", "gwsim", "fullwave", "ogm", "gwslam", "eval", "explore", "gwogm",
+    "gwcore",
+    "scenarios",
+    "gwsim",
+    "fullwave",
+    "ogm",
+    "gwslam",
+    "eval",
+    "explore",
+    "gwogm",
 )
 
 
