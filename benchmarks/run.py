@@ -100,6 +100,7 @@ TARGETS: list[tuple[str, str, str, float]] = [
     ("end_to_end", "wall_s", "<=", 20.0),
     ("end_to_end", "simulate_wall_s", "<=", 10.0),
     ("memory", "peak_rss_mb", "<=", 1024.0),
+    ("memory", "map_over_ascan_bytes", "<=", 2.0),
     ("dask", "speedup", ">=", 1.8),
 ]
 
@@ -146,7 +147,18 @@ def table(results: dict[str, Any]) -> str:
             ],
         ),
         ("end_to_end", ["scenario", "wall_s", "cpu_s", "peak_rss_mb", "simulate_wall_s"]),
-        ("memory", ["poses", "peak_rss_mb", "poses_small", "peak_rss_mb_small"]),
+        (
+            "memory",
+            [
+                "poses",
+                "peak_rss_mb",
+                "poses_small",
+                "peak_rss_mb_small",
+                "map_peak_rss_mb",
+                "map_peak_rss_mb_small",
+                "map_over_ascan_bytes",
+            ],
+        ),
         ("dask", ["workers", "speedup", "one_worker_s", "two_workers_s"]),
     ):
         if key not in results:
