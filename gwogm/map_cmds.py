@@ -7,10 +7,19 @@ import argparse
 import math
 
 from gwcore.outputs import OutputSet
-from ogm.params import MAX_ECHOES_PER_DIRECTION
 
 from . import options
 from .simulate_cmds import add_max_memory_option
+
+
+def _echoes_per_direction(text: str) -> int:
+    """``--echoes-per-direction``: an integer in 1..MAX_ECHOES_PER_DIRECTION. ogm is
+    imported here, when the option is parsed, not when the parser is built: every other
+    command (``gwogm simulate`` first) would otherwise pay for importing the mapper."""
+    from ogm.params import MAX_ECHOES_PER_DIRECTION
+
+    return options.bounded_int(1, MAX_ECHOES_PER_DIRECTION)(text)
+
 
 __all__ = ["register"]
 
@@ -109,9 +118,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--echoes-per-direction",
-        type=options.bounded_int(1, MAX_ECHOES_PER_DIRECTION),
+        type=_echoes_per_direction,
         metavar="N",
-        help=f"echoes kept, 1..{MAX_ECHOES_PER_DIRECTION} (default 2)",
+        help="echoes kept per direction, 1 to ogm.params.MAX_ECHOES_PER_DIRECTION (default 2)",
     )
     p.add_argument(
         "--z-max",

@@ -192,13 +192,22 @@ def clamp_workers(requested: int | None, tasks: int, what: str = "--workers") ->
     return n
 
 
-def add_model_option(p: argparse.ArgumentParser) -> None:
-    """``--model wall|cone``: the mapper's inverse sensor model (docs/mapping.md)."""
+def _model(text: str) -> str:
+    """A name of ``ogm.params.MODELS``; ogm is imported when the option is parsed, not when
+    the parser is built (a command that does not map need not import the mapper)."""
     from ogm.params import MODELS
 
+    if text not in MODELS:
+        raise argparse.ArgumentTypeError(f"must be one of {', '.join(MODELS)}, got {text!r}")
+    return text
+
+
+def add_model_option(p: argparse.ArgumentParser) -> None:
+    """``--model wall|cone``: the mapper's inverse sensor model (docs/mapping.md)."""
     p.add_argument(
         "--model",
-        choices=MODELS,
+        type=_model,
+        metavar="{wall,cone}",
         default=None,
         help="inverse sensor model: wall (default; specular walls from tangent lines) or "
         "cone (the paper's Algorithm 2, for comparison); docs/mapping.md",

@@ -150,3 +150,18 @@ def test_library_messages_name_parameters_not_flags():
         with pytest.raises(SimulationInputError) as e:
             simulate_dataset(s, "/nonexistent/x.h5", **kw)  # type: ignore[arg-type]
         assert str(e.value).startswith(f"{name} must") and "--" not in str(e.value)
+
+
+def test_building_the_parser_imports_neither_the_mapper_nor_the_simulator() -> None:
+    """``gwogm simulate`` (and every other command) pays only for what it runs: the parser
+    of all the commands imports no ``ogm``, ``gwsim``, ``gwslam`` or ``explore`` (0.4 s of
+    numba kernels each, measured with ``python -X importtime``)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from gwogm.cli import build_parser; build_parser(); "
+        "print(sorted(m for m in ('ogm', 'gwsim', 'gwslam', 'explore') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]", out.stdout
