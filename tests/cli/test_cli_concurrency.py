@@ -23,6 +23,9 @@ pytestmark = pytest.mark.slow
 #: the lab plate's whole path on two arrangements (10-20 s): long enough to be caught in
 #: the middle.
 MEDIUM = ["--set", "robot.arrangements_deg=[0.0, 90.0]"]
+#: Four times MEDIUM's poses (~270): the writer shows its progress every 8 poses, and the
+#: first run must still be writing when the second has started and been refused.
+LONG = [*MEDIUM, "--set", "robot.step=0.0125"]
 
 
 def _wait_for(pred, timeout: float = 300.0) -> None:
@@ -44,13 +47,13 @@ def test_second_writer_is_refused_at_once_and_the_first_finishes(tmp_path):
     out = tmp_path / "same.h5"
     part = tmp_path / "same.h5.part"
     first = gwogm("simulate", "paper-lab-plate-v1", "-o", str(out), "--workers", "1",
-                  "--quiet", *MEDIUM)  # fmt: skip
+                  "--quiet", *LONG)  # fmt: skip
     try:
         _wait_for(lambda: _poses_done(part) >= 1)
         before = part.stat().st_size
         t0 = time.monotonic()
         second = gwogm("simulate", "paper-lab-plate-v1", "-o", str(out), "--workers", "1",
-                       "--quiet", *MEDIUM)  # fmt: skip
+                       "--quiet", *LONG)  # fmt: skip
         _, err = second.communicate(timeout=120)
         assert second.returncode == 2, err
         assert err.count("\n") == 1 and "another run is writing" in err, err
