@@ -194,7 +194,7 @@ class DatasetWriter:
 
     def __init__(self, f: Any, path: Path) -> None:
         self._f = f
-        #: (index, arrivals) of poses whose chunk is stored but whose truth rows and
+        #: arrival truth rows of the poses whose chunk is stored but whose rows and
         #: progress wait for the next group of FLUSH_POSES
         self._pending: list[dict[str, NDArray[Any]]] = []
         self.path = path
@@ -391,7 +391,7 @@ class DatasetWriter:
             )
         chunk = ascan if isinstance(ascan, bytes) else encode_chunk(ascan, index)
         mask = RAW_CHUNK_MASK if isinstance(chunk, RawChunk) else 0
-        self._f["ascan"].id.write_direct_chunk((index, 0, 0, 0), bytes(chunk), filter_mask=mask)
+        self._f["ascan"].id.write_direct_chunk((index, 0, 0, 0), chunk, filter_mask=mask)
         self._pending.append(arrivals)
         if len(self._pending) >= FLUSH_POSES:
             self.flush()
