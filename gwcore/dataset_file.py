@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .atomic import uninterrupted
 from .dataset_schema import (
     ARRIVAL_COLUMNS,
     FORMAT,
@@ -418,13 +419,17 @@ class DatasetWriter:
         self._pending = []
 
     def finish(self) -> Path:
-        """Remove the progress markers, close and atomically rename to the final path."""
+        """Remove the progress markers, close and atomically rename to the final path.
+
+        A Ctrl-C meanwhile is held back until the rename is done: it never leaves a
+        ``.part`` without its progress markers (which could not be resumed)."""
         self.flush()
-        del self._f.attrs[PROGRESS_ATTR]
-        del self._f.attrs[ROWS_ATTR]
-        self._f.close()
-        os.replace(part_path(self.path), self.path)
-        self._unlock()
+        with uninterrupted():
+            del self._f.attrs[PROGRESS_ATTR]
+            del self._f.attrs[ROWS_ATTR]
+            self._f.close()
+            os.replace(part_path(self.path), self.path)
+            self._unlock()
         return self.path
 
     def _unlock(self) -> None:

@@ -54,7 +54,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 
-from .atomic import umask
+from .atomic import umask, uninterrupted
 from .errors import OutputError
 
 __all__ = ["OutputSet", "check_output", "same_file"]
@@ -182,18 +182,22 @@ class OutputSet:
 
     # ---- finishing -------------------------------------------------------------------
     def commit(self) -> None:
-        """Rename every staged output into place (call only when every one was written)."""
+        """Rename every staged output into place (call only when every one was written).
+
+        A Ctrl-C meanwhile is held back until every output is in place: the outputs
+        appear all together or not at all."""
         mask = umask()
         for s in self._staged:
             if not s.staged.exists():
                 raise OutputError(f"{s.target}: the command wrote nothing there")
-        for s in self._staged:
-            if s.folder:
-                self._commit_folder(s, mask)
-            else:
-                _set_mode(s.staged, s.target, 0o666 & ~mask)
-                os.replace(s.staged, s.target)
-        self.discard()
+        with uninterrupted():
+            for s in self._staged:
+                if s.folder:
+                    self._commit_folder(s, mask)
+                else:
+                    _set_mode(s.staged, s.target, 0o666 & ~mask)
+                    os.replace(s.staged, s.target)
+            self.discard()
 
     @staticmethod
     def _commit_folder(s: _Staged, mask: int) -> None:

@@ -66,7 +66,8 @@ EPILOG = """exit codes:
   2    bad input: a wrong argument, file or value, an output that cannot be written
        or would overwrite an input, a run over the memory bound (one line on stderr)
   3    internal error: a bug in gwogm (one line on stderr; please report it)
-  130  interrupted (Ctrl-C); only resumable state is left (simulate --resume)
+  130  interrupted (Ctrl-C); nothing half-written is left: only resumable state
+       (simulate --resume), or the whole outputs if they were being committed
   141  standard output closed early (e.g. gwogm scenarios | head -1); quiet
 """
 

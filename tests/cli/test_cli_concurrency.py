@@ -70,12 +70,9 @@ def test_second_writer_is_refused_at_once_and_the_first_finishes(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["same.h5"]
 
 
-def test_writer_lock_is_exclusive_and_released(tmp_path):
-    """In one process: a second open is refused, the first close frees the file, and a
-    resume after it (the state a killed run leaves) works."""
+def _short_run():
     import scenarios
-    from gwcore.errors import OutputError
-    from gwsim.dataset import DatasetContent, DatasetWriter, reflector_columns
+    from gwsim.dataset import DatasetContent, reflector_columns
     from gwsim.simulate import PoseSimulator
 
     s = scenarios.load("paper-lab-plate-v1", {"robot.path": [[0.25, 0.3], [0.4, 0.3]]})
@@ -86,6 +83,16 @@ def test_writer_lock_is_exclusive_and_released(tmp_path):
         generator_offset=sim.generator, excitation=sim.synth.excitation,
         reference=sim.synth.reference, reflectors=reflector_columns(scenarios.reflectors(s)),
     )  # fmt: skip
+    return sim, content
+
+
+def test_writer_lock_is_exclusive_and_released(tmp_path):
+    """In one process: a second open is refused, the first close frees the file, and a
+    resume after it (the state a killed run leaves) works."""
+    from gwcore.errors import OutputError
+    from gwsim.dataset import DatasetWriter
+
+    sim, content = _short_run()
     out = tmp_path / "d.h5"
     w = DatasetWriter.open(out, content)
     w.write_pose(0, sim.run_pose(0, 0).ascan, sim.run_pose(0, 0).arrivals)
@@ -99,6 +106,33 @@ def test_writer_lock_is_exclusive_and_released(tmp_path):
     w2 = DatasetWriter.open(out, content, resume=True)
     assert w2.poses_done == 1
     w2.close()
+
+
+def test_ctrl_c_as_the_dataset_is_finished_leaves_it_whole(tmp_path, monkeypatch):
+    """A SIGINT that arrives as the finished file is renamed is held back until the
+    rename is done; before the hold it left a ``.part`` without its progress markers,
+    which a resume could not continue."""
+    import ogm
+    from gwsim.dataset import DatasetWriter
+
+    sim, content = _short_run()
+    out = tmp_path / "d.h5"
+    w = DatasetWriter.open(out, content)
+    for i in range(len(sim.poses)):
+        r = sim.run_pose(i, 0)
+        w.write_pose(i, r.ascan, r.arrivals)
+    real_replace = os.replace
+
+    def ctrl_c_then_replace(src, dst):
+        os.kill(os.getpid(), signal.SIGINT)
+        real_replace(src, dst)
+
+    monkeypatch.setattr(os, "replace", ctrl_c_then_replace)
+    with pytest.raises(KeyboardInterrupt):
+        w.finish()
+    monkeypatch.undo()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.h5"]
+    assert len(ogm.read_dataset(out).pose) == len(sim.poses)
 
 
 def _interrupt(argv: list[str], ready, delay: float) -> tuple[int, str]:
@@ -121,11 +155,21 @@ def test_ctrl_c_during_simulate_with_workers(tmp_path, delay):
     part = tmp_path / "d.h5.part"
     argv = ["simulate", "paper-lab-plate-v1", "-o", str(out), "--workers", "2", "--quiet"]
     rc, err = _interrupt([*argv, *MEDIUM], lambda: _poses_done(part) >= 1, delay)
-    if rc == 0:  # finished before the signal landed: nothing to check
-        pytest.skip("the run finished before the interrupt")
+    left = sorted(p.name for p in tmp_path.iterdir())
+    if rc == 0 or left == ["d.h5"]:
+        # the run finished before the signal landed (exit 0, nothing on stderr), or the
+        # Ctrl-C came as the finished file was committed (exit 130): the file is whole
+        import ogm
+        import scenarios
+
+        assert (rc, err) in ((0, ""), (130, "gwogm: interrupted\n")), (rc, err)
+        assert left == ["d.h5"]
+        s = scenarios.load("paper-lab-plate-v1", {"robot.arrangements_deg": [0.0, 90.0]})
+        assert len(ogm.read_dataset(out).pose) == len(scenarios.robot_poses(s.robot))
+        return
     assert rc == 130, err
     assert err == "gwogm: interrupted\n", err
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.h5.part"]
+    assert left == ["d.h5.part"]
     if delay == 0.0:  # the state left is resumable
         p = gwogm(*argv, "--resume", *MEDIUM)
         _, err = p.communicate(timeout=300)
@@ -139,8 +183,15 @@ def test_ctrl_c_during_map_leaves_nothing(work, delay):
     argv = ["map", str(work / "d.h5"), "-o", str(work / "new.h5"), "--png", str(work / "n.png")]
     # the command runs once its outputs are staged (a .gwogm-* folder appears)
     rc, err = _interrupt(argv, lambda: any(work.glob(".gwogm-*")), delay)
-    if rc == 0:
-        pytest.skip("the map finished before the interrupt")
-    assert rc == 130, err
-    assert err == "gwogm: interrupted\n", err
-    assert snapshot(work) == before
+    if rc != 0:  # else the map finished before the signal landed: its outputs are whole
+        assert rc == 130, err
+        assert err == "gwogm: interrupted\n", err
+    after = snapshot(work)
+    if rc == 0 or after != before:  # or the Ctrl-C came as the outputs were committed
+        import ogm
+
+        assert sorted(set(after) - set(before)) == ["n.png", "new.h5"]
+        assert {k: after[k] for k in before} == before
+        assert ogm.read_map(work / "new.h5").log_odds.size > 0
+        return
+    assert after == before
