@@ -92,6 +92,11 @@ CORNER_MIN_ANGLE = math.radians(20.0)
 #: m, how far inside its span an open end may meet its corner (the feet nearest an end
 #: may be the corner's diffraction, within ``wall_tolerance`` of the line).
 CORNER_SLACK = 0.05
+#: m, how far beyond a reach a corner still counts as within it. A fitted line carries
+#: micrometres of its echo ranges' rounding (the baseband extraction's ranges are within
+#: 0.005 mm of the full-rate ones), so a corner exactly at the reach, as on a plate
+#: built for a test, fell on either side of it with the plate's distance from the origin.
+CORNER_TIE = 1e-5
 #: m, nearest distance at which a beam is expected to hear a wall.
 NEAREST_WALL = 0.02
 #: A point reflector must fit the echoes with at most this fraction of the line's RMS:
@@ -482,6 +487,15 @@ def _check_finite(echoes: EchoTable) -> None:
         raise MappingInputError("echo table column 'range' must be positive (m)")
 
 
+def compensated_amplitude(
+    amplitude: NDArray[np.float64], z: NDArray[np.float64], z_ref: float
+) -> NDArray[np.float64]:
+    """Echo amplitudes compensated for cylindrical spreading, ``A sqrt(z / z_ref)``
+    (``z`` the ranges, m; ``z_ref`` m the reference echo's distance): a free edge's echo
+    is about 1 at any range, a weld's a few per cent."""
+    return amplitude * np.sqrt(z / z_ref)
+
+
 def _candidates(echoes: EchoTable, labels: NDArray[np.int8], z_ref: float, z_max: float) -> _Echoes:
     """The first-order candidates (labels :data:`~ogm.echo_labels.UNEXPLAINED`) nearer
     than ``z_max`` (m), with range-compensated amplitudes (``z_ref`` m)."""
@@ -489,7 +503,7 @@ def _candidates(echoes: EchoTable, labels: NDArray[np.int8], z_ref: float, z_max
     z = echoes.range[rows]
     return _Echoes(
         rows=rows, px=echoes.x[rows], py=echoes.y[rows], th=echoes.theta[rows], z=z,
-        amp=echoes.amplitude[rows] * np.sqrt(z / z_ref),
+        amp=compensated_amplitude(echoes.amplitude[rows], z, z_ref),
     )  # fmt: skip
 
 
@@ -694,7 +708,7 @@ def _corner(w: Wall, v: Wall, reach: float) -> float | None:
         return None
     s = (v.rho - w.rho * float(w.normal @ v.normal)) / den
     sv = float(w.point(s) @ v.tangent)
-    if sv < v.s0 - v.reach0 - reach or sv > v.s1 + v.reach1 + reach:
+    if sv < v.s0 - v.reach0 - reach - CORNER_TIE or sv > v.s1 + v.reach1 + reach + CORNER_TIE:
         return None
     return s
 
@@ -716,13 +730,13 @@ def close_corners(walls: list[Wall], reach: float) -> NDArray[np.float64]:
             mid = 0.5 * (w.s0 + w.s1)  # an end's corner lies on its own half
             if (
                 w.open1
-                and max(w.s1 - CORNER_SLACK, mid) < s <= w.s1 + reach
+                and max(w.s1 - CORNER_SLACK, mid) < s <= w.s1 + reach + CORNER_TIE
                 and (best1 is None or s < best1)
             ):
                 best1 = s
             if (
                 w.open0
-                and w.s0 - reach <= s < min(w.s0 + CORNER_SLACK, mid)
+                and w.s0 - reach - CORNER_TIE <= s < min(w.s0 + CORNER_SLACK, mid)
                 and (best0 is None or s > best0)
             ):
                 best0 = s

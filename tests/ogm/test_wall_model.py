@@ -237,13 +237,6 @@ def test_coarse_grid_paints_the_walls(rect_map) -> None:
     assert np.allclose(m.walls.segments, fine.walls.segments, atol=0.003)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known defect: with the baseband echoes (ranges within 0.005 mm of the full-rate "
-    "ones) the 2 km copy leaves the left wall's lower corner open (its end at y 0.25 "
-    "instead of 0): a float tie in close_corners; the full-rate extraction (exact=True) "
-    "passes. Remove this marker when the tie is fixed.",
-)
 def test_far_from_the_origin_gives_the_same_walls(rect_map, tmp_path) -> None:
     """The same plate and path 2 km away (site coordinates): the walls are the same,
     shifted (the accumulator works about the generators' centre, so its size does not
@@ -261,7 +254,8 @@ def test_far_from_the_origin_gives_the_same_walls(rect_map, tmp_path) -> None:
     far = ogm.build_map(ds, MappingParams.from_dataset(ds))
     got = far.walls.segments - np.array([shift, 0.0, shift, 0.0])
     assert got.shape == m.walls.segments.shape
-    assert np.allclose(got, m.walls.segments, atol=1e-3)  # head-on walls: float ties
+    # head-on walls: a corner exactly at the reach (ogm.wall_model.CORNER_TIE)
+    assert np.allclose(got, m.walls.segments, atol=1e-3)
 
 
 def test_a_prior_other_than_one_half_leaves_unseen_cells_at_it(rect_map) -> None:
