@@ -34,7 +34,7 @@ import numpy as np
 from gwcore.dataset_file import DatasetContent
 from gwcore.measurement import Measurement, measurements_dataset
 
-from .echoes import ECHO_COLUMNS, EchoTable, extract_echoes, normalisation
+from .echoes import ECHO_COLUMNS, EchoExtractor, EchoTable, normalisation
 from .errors import MappingInputError
 from .grid import GridSpec
 from .mapfile import OccupancyMap
@@ -96,6 +96,18 @@ class OnlineMapper:
         m, the free sweep of a cone without an echo on the live grid (default the
         mapping parameter ``no_echo_range``): a planner may want less, since a beam
         that meets an edge obliquely hears no echo and sweeps free beyond it.
+    vouch_beyond : float, optional
+        m. When given, :attr:`vouched` is kept too: the cells that a cone whose first
+        echo lies beyond this range swept on its way to that echo (the wave went there
+        and came back from farther), on the live grid. Cones without an echo, or whose
+        first echo is nearer (inside the blind zone of the direct signal, where an
+        edge's echo is lost or displaced), vouch for nothing. What a planner can take
+        as plate for certain, where :attr:`live` also holds the free sweeps of beams
+        that heard nothing.
+    live_shadowing : bool, optional
+        Shadow the live grid's free sweeps behind the reflectors known so far (default
+        the mapping parameter ``shadowing``). False leaves :attr:`live` exactly the batch
+        cone map without shadowing and costs a fraction of the update.
     """
 
     def __init__(
@@ -106,6 +118,8 @@ class OnlineMapper:
         *,
         live_grid: GridSpec | None = None,
         live_no_echo_range: float | None = None,
+        vouch_beyond: float | None = None,
+        live_shadowing: bool | None = None,
     ) -> None:
         if abs(grid.resolution - params.resolution) > 1e-12 * params.resolution:
             raise MappingInputError(
@@ -122,6 +136,15 @@ class OnlineMapper:
         self.evidence = np.zeros(self.live_grid.shape, dtype=np.float32)
         self._live_params: MappingParams | None = None
         self._live_no_echo = live_no_echo_range
+        self._extractor: EchoExtractor | None = None
+        self._vouch_beyond = vouch_beyond
+        self._live_shadowing = live_shadowing
+        #: Log-odds of the vouching sweeps (see ``vouch_beyond``); free cells are vouched.
+        self.vouch = self.live_grid.zeros(0.0) if vouch_beyond is not None else None
+        #: The occupied evidence of the opaque reflectors' echoes (see :attr:`opaque`).
+        self.opaque_evidence = (
+            np.zeros(self.live_grid.shape, dtype=np.float32) if vouch_beyond is not None else None
+        )
         self._echoes: list[EchoTable] = []
         self._cones: list[Cones] = []
         self._map: OccupancyMap | None = None
@@ -133,7 +156,7 @@ class OnlineMapper:
         """Poses mapped so far."""
         return len(self._cones)
 
-    def _one_pose(self, m: Measurement) -> tuple[EchoTable, Cones]:
+    def _one_pose(self, m: Measurement) -> tuple[EchoTable, Cones, Cones | None]:
         ds = measurements_dataset(self.header, [dataclasses.replace(m, index=0)])
         if self.params is None:
             self.params = self._params.resolved(ds)
@@ -143,34 +166,100 @@ class OnlineMapper:
                 self._live_params = dataclasses.replace(
                     self._live_params, no_echo_range=self._live_no_echo
                 )
+            if self._live_shadowing is not None:
+                self._live_params = dataclasses.replace(
+                    self._live_params, shadowing=self._live_shadowing
+                )
             self._edge_units = normalisation(ds, self.params) != "direct"
             self._z_ref = float(ds.attrs.get("reference_distance", 1.0))
+            # the extraction's constants (gates, reference, band plan) come from the
+            # header alone, so one extractor serves every pose: what extract_echoes
+            # would build for each one-pose dataset, built once
+            self._extractor = EchoExtractor(ds, self.params)
         p = self.params
-        echoes = extract_echoes(ds, p)
+        assert self._extractor is not None
+        echoes = self._extractor.extract(ds.ascan[:], first_pose=0, poses=ds.pose)
         cones = cones_of(ds, echoes, p)
+        opaque = None
+        if self.vouch is not None:
+            # the echoes of opaque reflectors (the wall model's rule, range-compensated
+            # amplitude re a free edge's at least wall_opaque_amplitude): edges and holes,
+            # not welds, which a crawler drives over
+            from .wall_model import compensated_amplitude
+
+            keep = np.ones(len(echoes), dtype=bool)
+            if self._edge_units:
+                amp = compensated_amplitude(echoes.amplitude, echoes.range, self._z_ref)
+                keep = amp >= p.wall_opaque_amplitude
+            cols = {k: v[keep] for k, v in echoes.columns().items()}
+            opaque = cones_of(ds, EchoTable.from_columns(cols), p)
         pose = np.full(len(echoes), self.count, dtype=echoes.pose.dtype)
-        return dataclasses.replace(echoes, pose=pose), cones
+        return dataclasses.replace(echoes, pose=pose), cones, opaque
 
     def update(self, measurement: Measurement) -> int:
         """Map one more pose; returns the live grid's cell updates of this pose."""
-        echoes, cones = self._one_pose(measurement)
+        echoes, cones, opaque = self._one_pose(measurement)
         p = self._live_params
         assert p is not None
         g = self.live_grid
         if p.shadowing:
-            from ._kernel import occupied_evidence
-            from .mapping import _arrays, _frame, _model
-
-            occupied_evidence(self.evidence, _frame(g), _arrays(cones, p), _model(p))
+            self._add_evidence(self.evidence, cones, p)
+        if opaque is not None:
+            assert self.opaque_evidence is not None
+            self._add_evidence(self.opaque_evidence, opaque, p)
         n = apply_cones_to_grid(
             self.live, g, cones, p, evidence=self.evidence if p.shadowing else None
         )
+        if self.vouch is not None:
+            self._vouch_update(cones, p)
         self._echoes.append(echoes)
         self._cones.append(cones)
         self._map = None
         self._segments = None
         self.cell_updates += n
         return n
+
+    def _add_evidence(self, grid: np.ndarray, cones: Cones, p: MappingParams) -> None:
+        """Add the occupied bands of ``cones`` to the float32 live-grid ``grid``."""
+        from ._kernel import occupied_evidence
+        from .mapping import _arrays, _frame, _model
+
+        occupied_evidence(grid, _frame(self.live_grid), _arrays(cones, p), _model(p))
+
+    def _vouch_update(self, cones: Cones, p: MappingParams) -> None:
+        assert self.vouch is not None and self._vouch_beyond is not None
+        first = cones.ranges[:, 0] if cones.ranges.shape[1] else np.full(len(cones.x), np.inf)
+        keep = first > self._vouch_beyond
+        if not keep.any():
+            return
+        # only the free sweep matters: each kept cone up to its first echo, no shadowing
+        # (the cone stops at its own first echo), no sweep without an echo
+        vp = dataclasses.replace(p, shadowing=False, no_echo_range=0.0)
+        sub = Cones(x=cones.x[keep], y=cones.y[keep], theta=cones.theta[keep],
+                    ranges=cones.ranges[keep, :1])  # fmt: skip
+        apply_cones_to_grid(self.vouch, self.live_grid, sub, vp)
+
+    @property
+    def vouched(self) -> np.ndarray:
+        """bool (live grid): cells vouched for as plate (``vouch_beyond``); all False
+        when not kept."""
+        if self.vouch is None:
+            return np.zeros(self.live_grid.shape, dtype=bool)
+        assert self.params is not None
+        # at least half of one cone's free update (l_free at the cone's axis)
+        return np.asarray(self.vouch) <= -0.5 * self.params.l_free
+
+    @property
+    def opaque(self) -> np.ndarray:
+        """bool (live grid): cells where the occupied evidence of the echoes of opaque
+        reflectors (range-compensated amplitude re a free edge's at least
+        ``wall_opaque_amplitude``: edges and holes, not welds) reaches half of one
+        echo's peak ``l_occ``. Later free sweeps do not lower it (a beam that meets an
+        edge obliquely sweeps free across it); kept with ``vouch_beyond``, else all
+        False."""
+        if self.params is None or self.opaque_evidence is None:
+            return np.zeros(self.live_grid.shape, dtype=bool)
+        return np.asarray(self.opaque_evidence) >= 0.5 * self.params.l_occ
 
     @property
     def echoes(self) -> EchoTable:

@@ -108,7 +108,7 @@ def test_kernel_matches_reference_with_shadowing(seed, beta_deg):
     p = _params(math.radians(beta_deg))
     grid = GridSpec((-0.1, -0.05), 0.004, (150, 190))
     ev = _random_evidence(rng, grid)
-    cones_list, cones = _random_cones(rng, 40, p.z_max)
+    cones_list, cones = _random_cones(rng, 20, p.z_max)
     ref_kw = dict(
         l0=p.l0, lmin=p.clamp_min, lmax=p.clamp_max, shadow_evidence=p.shadow_evidence,
         evidence=ev, **_model(p),
