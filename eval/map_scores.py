@@ -2,9 +2,10 @@
 
 Cells are classified from the log-odds by :func:`ogm.grid.occupancy_masks`, the rule of
 the map's PNG and ROS map (nav2 ``map_saver``'s thresholds, :data:`ogm.grid.OCCUPIED_P`
-and :data:`ogm.grid.FREE_P`). Distances are measured on the grid
-with Euclidean distance transforms (``scipy.ndimage.distance_transform_edt``), between
-cell centres; the true reflectors are rasterised into the cells they pass through, so the
+and :data:`ogm.grid.FREE_P`). Distances are measured on the grid between cell centres,
+the values of a Euclidean distance transform (``scipy.ndimage.distance_transform_edt``)
+read only where they are needed (:func:`_distance_at`, :func:`_within`); the true
+reflectors are rasterised into the cells they pass through, so the
 quantisation is at most half a cell (0.5 mm at the paper's 1 mm grid), well inside the
 5 mm tolerance.
 
@@ -151,27 +152,62 @@ def polygon_mask(polygon: Any, grid: Grid) -> NDArray[np.bool_]:
     return mask
 
 
-def _distance_to(mask: NDArray[np.bool_], resolution: float) -> NDArray[np.float64]:
-    """Distance (m) from every cell centre to the nearest True cell centre; inf if none."""
+def _box(
+    rows: NDArray[np.intp], cols: NDArray[np.intp], grow: int, shape: tuple[int, int]
+) -> tuple[slice, slice]:
+    """The box of the cells ``(rows, cols)`` (not empty) grown by ``grow`` cells, within
+    a grid of ``shape``."""
+    ny, nx = shape
+    return (slice(max(0, int(rows.min()) - grow), min(ny, int(rows.max()) + grow + 1)),
+            slice(max(0, int(cols.min()) - grow), min(nx, int(cols.max()) + grow + 1)))  # fmt: skip
+
+
+def _distance_at(
+    mask: NDArray[np.bool_], rows: NDArray[np.intp], cols: NDArray[np.intp], resolution: float
+) -> NDArray[np.float64]:
+    """Distance (m) from the centres of the grid cells ``(rows, cols)`` to the nearest
+    True cell centre of ``mask``; inf if it has none. The distance transform of the
+    whole grid read at those cells, transformed only in the box of the True cells and
+    those cells (every True cell lies in it, so the values are the same, float for
+    float): an explored plate's map is mostly unknown cells far from both."""
     from scipy.ndimage import distance_transform_edt
 
-    if not mask.any():
-        return np.full(mask.shape, np.inf)
-    return np.asarray(distance_transform_edt(~mask), dtype=float) * resolution
+    out = np.full(len(rows), np.inf)
+    ty, tx = np.nonzero(mask)
+    if not len(rows) or not ty.size:
+        return out
+    box = _box(np.concatenate([ty, rows]), np.concatenate([tx, cols]), 0, mask.shape)
+    d = np.asarray(distance_transform_edt(~mask[box]), dtype=float)
+    return d[rows - box[0].start, cols - box[1].start] * resolution
+
+
+def _within(mask: NDArray[np.bool_], distance: float, resolution: float) -> NDArray[np.bool_]:
+    """Cells whose centre lies within ``distance`` m of a True cell centre of ``mask``
+    (the distance transform's ``<= distance``), transformed only in the box of the True
+    cells grown by more than ``distance``: no cell outside it is that near."""
+    from scipy.ndimage import distance_transform_edt
+
+    near = np.zeros(mask.shape, dtype=bool)
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    if not rows.size:
+        return near
+    box = _box(rows, cols, int(np.ceil(distance / resolution)) + 1, mask.shape)
+    near[box] = np.asarray(distance_transform_edt(~mask[box]), dtype=float) * resolution <= distance
+    return near
 
 
 def _sample_distances(
-    pts: NDArray[np.float64], grid: Grid, dist_grid: NDArray[np.float64], occ: NDArray[np.bool_]
+    pts: NDArray[np.float64], grid: Grid, occ: NDArray[np.bool_]
 ) -> NDArray[np.float64]:
-    """Distance from boundary samples to the nearest occupied cell: the grid's distance
-    map in the sample's cell; for samples outside the grid, to the nearest occupied
-    cell centre directly."""
+    """Distance from boundary samples to the nearest occupied cell centre: from the
+    centre of the sample's cell (:func:`_distance_at`); for samples outside the grid,
+    from the sample itself (a k-d tree of the occupied cells)."""
     out = np.full(len(pts), np.inf)
     if not len(pts):
         return out
     iy, ix = grid.cell_of(pts)
     ok = grid.inside(iy, ix)
-    out[ok] = dist_grid[iy[ok], ix[ok]]
+    out[ok] = _distance_at(occ, iy[ok], ix[ok], grid.resolution)
     if (~ok).any() and occ.any():
         from scipy.spatial import cKDTree
 
@@ -224,14 +260,14 @@ def map_scores(
     tol = tolerance + 1e-9
     nan = float("nan")
 
-    d_truth = _distance_to(rasterise_segments(truth.segments, g), g.resolution)
-    d_occ_cells = d_truth[occ]
+    reflectors = rasterise_segments(truth.segments, g)
+    occ_rows, occ_cols = np.nonzero(occ)
+    d_occ_cells = _distance_at(reflectors, occ_rows, occ_cols, g.resolution)
     n_occ = int(occ.sum())
     precision = _ratio(int((d_occ_cells <= tol).sum()), n_occ)
 
     pts, seg_idx = sample_segments(truth.segments, g.resolution)
-    d_occ = _distance_to(occ, g.resolution)
-    d_samples = _sample_distances(pts, g, d_occ, occ)
+    d_samples = _sample_distances(pts, g, occ)
     sample_kind = truth.kind[seg_idx] if len(seg_idx) else np.zeros(0, dtype=str)
     boundary = np.isin(sample_kind, BOUNDARY_KINDS)
     recall = _ratio(int((d_samples[boundary] <= tol).sum()), int(boundary.sum()))
@@ -251,6 +287,7 @@ def map_scores(
     else:
         chamfer = hd95 = nan
 
+    far = ~_within(reflectors, tol, g.resolution)  # free cells here are right
     if truth.plate is not None:
         plate = polygon_mask(truth.plate, g)
         from shapely.geometry import box
@@ -260,10 +297,10 @@ def map_scores(
         frame = box(x0, y0, x0 + nx * g.resolution, y0 + ny * g.resolution)
         outside_cells = truth.plate.difference(frame).area / g.resolution**2
         coverage = _ratio(int((plate & (occ | free)).sum()), int(plate.sum()) + outside_cells)
-        good_free = free & plate & (d_truth > tol)
+        good_free = free & plate & far
     else:
         coverage = nan
-        good_free = free & (d_truth > tol)
+        good_free = free & far
     free_accuracy = _ratio(int(good_free.sum()), int(free.sum()))
     return {
         "precision": precision,

@@ -56,9 +56,9 @@ def test_perfect_map():
     plate = polygon_mask(truth.plate, grid)
     assert 0.5 < s["free_accuracy"] < 1.0
     lo = perfect_map(truth, grid)
-    from eval.map_scores import _distance_to
+    from scipy.ndimage import distance_transform_edt
 
-    near = _distance_to(rasterise_segments(truth.segments, grid), RES) <= 0.005
+    near = distance_transform_edt(~rasterise_segments(truth.segments, grid)) * RES <= 0.005
     lo[plate & near & (lo < 0)] = 0.0  # unknown near the walls
     s = map_scores(truth, lo, grid)
     assert s["free_accuracy"] == 1.0
@@ -146,3 +146,27 @@ def test_polygon_mask_matches_shapely_contains():
     xx, yy = np.meshgrid(xc, yc)
     ref = shapely.contains_xy(poly, xx, yy)
     np.testing.assert_array_equal(polygon_mask(poly, grid), ref)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_distances_read_where_needed_equal_the_whole_transform(seed):
+    """eval.map_scores transforms only the box that holds what it reads; the outside
+    truth is scipy's distance transform of the whole grid, which must come out float
+    for float the same at the cells read, and for the cells within a distance."""
+    from scipy.ndimage import distance_transform_edt
+
+    from eval.map_scores import _distance_at, _within
+
+    rng = np.random.default_rng(seed)
+    mask = np.zeros((300, 400), dtype=bool)
+    r0, c0 = rng.integers(0, 200, size=2)
+    mask[r0 : r0 + 60, c0 : c0 + 90] = rng.random((60, 90)) < 0.01  # a cluster
+    mask[rng.integers(0, 300), rng.integers(0, 400)] = True  # and a far stray cell
+    whole = distance_transform_edt(~mask) * 0.001
+    rows, cols = rng.integers(0, 300, size=500), rng.integers(0, 400, size=500)
+    np.testing.assert_array_equal(_distance_at(mask, rows, cols, 0.001), whole[rows, cols])
+    for d in (0.0015, 0.005, 0.02):
+        np.testing.assert_array_equal(_within(mask, d, 0.001), whole <= d)
+    empty = np.zeros_like(mask)
+    assert np.isinf(_distance_at(empty, rows, cols, 0.001)).all()
+    assert not _within(empty, 0.005, 0.001).any()
