@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 
 from gwcore.atomic import atomic_path
+from ogm.plots import fit_to_pixels
 
 from .defaults import PAPER_SIGMA_MM
 from .errors import EvalInputError
@@ -76,11 +77,15 @@ def image_formats() -> set[str]:
     return set(FigureCanvasBase.get_supported_filetypes())
 
 
+#: dots per inch of the figures :func:`_save` writes.
+DPI = 120
+
+
 def _save(fig: Any, path: str | os.PathLike[str]) -> Path:
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(p, suffix=p.suffix or ".png") as tmp:
-        fig.savefig(tmp, dpi=120, bbox_inches="tight")
+        fig.savefig(tmp, dpi=DPI, bbox_inches="tight")
     return p
 
 
@@ -91,6 +96,27 @@ def draw_truth(ax: Any, truth: TrueGeometry, *, linewidth: float = 0.9) -> None:
         xs = np.column_stack([seg[:, 0], seg[:, 2], np.full(len(seg), np.nan)]).ravel()
         ys = np.column_stack([seg[:, 1], seg[:, 3], np.full(len(seg), np.nan)]).ravel()
         ax.plot(xs, ys, linewidth=linewidth, label=f"true {kind}", **KIND_STYLE[kind])
+
+
+def _occupancy_figure(log_odds: Any, grid: Any, width: float) -> tuple[Any, Any]:
+    """A figure ``width`` inches wide (at :data:`DPI`) with the occupancy probability of
+    ``log_odds`` on ``grid`` (origin, resolution m) drawn in grey, black occupied, white
+    free (:func:`ogm.plots.fit_to_pixels`: a grid much larger than the picture in its
+    darkest blocks); the axes span the grid. Returns (figure, axes)."""
+    plt = _pyplot()
+    lo = np.asarray(log_odds, dtype=float)
+    p = 1.0 - 1.0 / (1.0 + np.exp(np.clip(lo, -50, 50)))
+    ny, nx = lo.shape
+    r = float(grid.resolution)
+    ox, oy = (float(v) for v in np.asarray(grid.origin).reshape(2))
+    img, shown = fit_to_pixels(1.0 - p, (ox, oy), r, int(width * DPI))
+    aspect = (ny / nx) if nx else 1.0
+    fig, ax = plt.subplots(figsize=(width, max(3.0, width * aspect)))
+    ax.imshow(img, origin="lower", extent=shown, cmap="gray", vmin=0, vmax=1,
+              interpolation="nearest")  # fmt: skip
+    ax.set_xlim(ox, ox + nx * r)
+    ax.set_ylim(oy, oy + ny * r)
+    return fig, ax
 
 
 def plot_map(
@@ -107,17 +133,7 @@ def plot_map(
     geometry drawn over it and, optionally, the robot's poses (x, y in m) and the map's
     wall segments ((n, 4) ``x0, y0, x1, y1``, m)."""
     plt = _pyplot()
-    lo = np.asarray(log_odds, dtype=float)
-    p = 1.0 - 1.0 / (1.0 + np.exp(np.clip(lo, -50, 50)))
-    ny, nx = lo.shape
-    r = float(grid.resolution)
-    ox, oy = (float(v) for v in np.asarray(grid.origin).reshape(2))
-    extent = (ox, ox + nx * r, oy, oy + ny * r)
-    aspect = (ny / nx) if nx else 1.0
-    fig, ax = plt.subplots(figsize=(9, max(3.0, 9 * aspect)))
-    ax.imshow(
-        1.0 - p, origin="lower", extent=extent, cmap="gray", vmin=0, vmax=1, interpolation="nearest"
-    )
+    fig, ax = _occupancy_figure(log_odds, grid, 9.0)
     draw_truth(ax, truth)
     if poses is not None:
         pp = np.asarray(poses, dtype=float).reshape(-1, 3)
@@ -427,14 +443,7 @@ def slam_trajectory_figure(
     from .truth import truth_from_dataset
 
     plt = _pyplot()
-    lo = np.asarray(omap.log_odds, dtype=float)
-    p = 1.0 - 1.0 / (1.0 + np.exp(np.clip(lo, -50, 50)))
-    ny, nx = lo.shape
-    r = float(omap.grid.resolution)
-    ox, oy = (float(v) for v in np.asarray(omap.grid.origin).reshape(2))
-    fig, ax = plt.subplots(figsize=(10, max(3.0, 10 * ny / max(nx, 1))))
-    ax.imshow(1.0 - p, origin="lower", extent=(ox, ox + nx * r, oy, oy + ny * r), cmap="gray",
-              vmin=0, vmax=1, interpolation="nearest")  # fmt: skip
+    fig, ax = _occupancy_figure(omap.log_odds, omap.grid, 10.0)
     draw_truth(ax, truth_from_dataset(ds), linewidth=0.7)
     for q, style, label in (
         (true, dict(color="black", linewidth=1.6), "true"),
