@@ -71,6 +71,11 @@ def study_one(
         "scale": res.scale,
         "heading_sigma_max_deg": float(np.degrees(res.pose_sigma[:, 2].max())),
         "position_sigma_max_mm": float(res.pose_sigma[:, :2].max() * 1e3),
+        "noise": {
+            "odometry_translation": res.odometry_translation,
+            "odometry_heading_deg": res.odometry_heading_deg,
+            "range_sigma": res.range_sigma,
+        },
     }
     if plots is not None:
         from .plots import slam_error_figure, slam_trajectory_figure
@@ -123,6 +128,27 @@ def summarise(records: list[dict[str, Any]]) -> str:
     return head + body + med
 
 
+def _slam_param(arg: str) -> tuple[str, Any]:
+    """``NAME=VALUE`` as a :class:`gwslam.SlamParams` field: a number, ``true`` /
+    ``false`` for a bool field, the text for a str field."""
+    import gwslam
+
+    name, _, text = arg.partition("=")
+    fields = {f.name: f for f in dataclasses.fields(gwslam.SlamParams)}
+    if name not in fields:
+        raise SystemExit(f"--slam-param {arg!r}: no SlamParams field {name!r}")
+    kind = str(fields[name].type)
+    if kind == "bool":
+        if text.lower() not in ("true", "false"):
+            raise SystemExit(f"--slam-param {arg!r}: {name} takes true or false")
+        return name, text.lower() == "true"
+    if kind == "str":
+        return name, text
+    if kind == "int":
+        return name, int(text)
+    return name, float(text)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m eval.slam_study", description=__doc__)
     ap.add_argument("datasets", nargs="+", metavar="DATA.h5")
@@ -130,12 +156,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument(
         "--slam-param", action="append", default=[], metavar="NAME=VALUE",
-        help="a gwslam.SlamParams field (a number), e.g. odometry_heading_deg=0.1",
+        help="a gwslam.SlamParams field (a number, true/false or a word), e.g. "
+        "odometry_heading_deg=0.1 or noise=fixed",
     )  # fmt: skip
     args = ap.parse_args(argv)
     import gwslam
 
-    given: dict[str, Any] = {k: float(v) for k, v in (a.split("=", 1) for a in args.slam_param)}
+    given = dict(_slam_param(a) for a in args.slam_param)
     sp = gwslam.SlamParams(**given)
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)

@@ -51,6 +51,7 @@ def _slam(args: argparse.Namespace) -> int:
             if args.odometry_heading_deg is not None else defaults.odometry_heading_deg,
             odometry_scale=args.odometry_scale if args.odometry_scale is not None
             else defaults.odometry_scale,
+            noise=args.noise,
         )  # fmt: skip
         m, res = slam_map(ds, params, sp, backend=args.backend)
         ogm.write_map(m, staged_map)
@@ -70,12 +71,17 @@ def _slam(args: argparse.Namespace) -> int:
         f"largest position std {res.pose_sigma[:, :2].max() * 1e3:.1f} mm, heading std "
         f"{np.degrees(res.pose_sigma[:, 2].max()):.2f} deg; map {nw} walls; trajectory {tum}"
     )
+    print(
+        f"noise ({sp.noise}): odometry {res.odometry_translation * 1e3:.2f} mm/sqrt(m), "
+        f"{res.odometry_heading_deg:.3f} deg/sqrt(m); ranges {res.range_sigma * 1e3:.2f} mm"
+    )
     return 0
 
 
-#: ``gwslam.BACKENDS`` (tested equal), spelled here so that building the parser imports
-#: no mapping code.
+#: ``gwslam.BACKENDS`` and ``gwslam.params.NOISE`` (tested equal), spelled here so that
+#: building the parser imports no mapping code.
 BACKENDS = ("gtsam",)
+NOISE = ("estimated", "fixed")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -99,7 +105,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--range-sigma", type=options.positive_float, metavar="M",
-        help="std of one echo's range, m (default 0.002)",
+        help="std of one echo's range, m (default 0.002; with --noise estimated the start "
+        "of its estimate)",
+    )  # fmt: skip
+    p.add_argument(
+        "--noise", choices=NOISE, default="estimated",
+        help="estimated (default): the odometry's random walks and the range std are "
+        "estimated from the residuals (variance components), starting from the values "
+        "given; fixed: used as given",
     )  # fmt: skip
     p.add_argument(
         "--odometry-translation", type=options.float_in(0.0, 1.0), metavar="M",

@@ -30,9 +30,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import BackendUnavailableError
-from .model import SensorGeometry, range_jacobians
+from .model import SensorGeometry, predict_range, range_jacobians
 from .odometry import corrected_motion, relative_motions, step_covariances
 from .params import SlamParams
+from .variance import VarianceComponents, variance_components
 
 __all__ = ["Solution", "Observations", "solve"]
 
@@ -78,6 +79,12 @@ class Solution:
     position_cov: NDArray[np.float64] | None
     iterations: int
     error: float
+    components: VarianceComponents | None = None
+    #: the factor graph, its solution and each key's tangent dimension (for
+    #: :func:`gwslam.variance.information` and studies of the solution)
+    graph: Any = None
+    values: Any = None
+    dims: dict[int, int] | None = None
 
 
 def _need_gtsam() -> Any:
@@ -97,6 +104,7 @@ def solve(
     p: SlamParams,
     *,
     marginals: bool = False,
+    components: bool = False,
 ) -> Solution:
     """Optimise poses and walls.
 
@@ -109,6 +117,9 @@ def solve(
     geo : the sensor head
     p : SlamParams
     marginals : also compute each pose's marginal covariance
+    components : also compute the variance components (:mod:`gwslam.variance`) of the
+        groups ``translation`` (both body-frame rows of every odometry step),
+        ``heading`` (its heading row) and ``range`` (every echo)
     """
     g2 = _need_gtsam()
     from gtsam.symbol_shorthand import L, X
@@ -119,6 +130,7 @@ def solve(
     values = g2.Values()
     huber = g2.noiseModel.mEstimator.Huber.Create(p.robust_k)
     s0 = p.start_sigma
+    groups: list[list[str | None] | None] = [None]
     graph.add(
         g2.PriorFactorPose2(
             X(0), g2.Pose2(*believed[0]), g2.noiseModel.Diagonal.Sigmas(np.array([s0, s0, s0]))
@@ -129,6 +141,7 @@ def solve(
     from gtsam.symbol_shorthand import B
 
     values.insert(B(0), np.zeros(2))
+    groups.append(None)
     graph.add(
         g2.PriorFactorVector(
             B(0), np.zeros(2),
@@ -140,6 +153,7 @@ def solve(
     for i in range(1, n_pose):
         noise = g2.noiseModel.Robust.Create(huber, g2.noiseModel.Gaussian.Covariance(cov[i - 1]))
         graph.add(g2.CustomFactor(noise, [X(i - 1), X(i), B(0)], _odometry_error(rel[i - 1])))
+        groups.append(["translation", "translation", "heading"])
     for i in range(n_pose):
         values.insert(X(i), g2.Pose2(*initial[i]))
     wall_prior = g2.noiseModel.Diagonal.Sigmas(
@@ -150,6 +164,7 @@ def solve(
         values.insert(L(int(j)), np.asarray(lines[j], dtype=np.float64))
         graph.add(g2.PriorFactorVector(L(int(j)), np.asarray(lines[j], dtype=np.float64),
                                        wall_prior))  # fmt: skip
+        groups.append(None)
     range_noise = g2.noiseModel.Robust.Create(
         huber, g2.noiseModel.Isotropic.Sigma(1, p.range_sigma)
     )
@@ -163,6 +178,7 @@ def solve(
                 ),  # fmt: skip
             )
         )
+        groups.append(["range"])
     lm = g2.LevenbergMarquardtParams()
     lm.setMaxIterations(p.max_iterations)
     optimizer = g2.LevenbergMarquardtOptimizer(graph, values, lm)
@@ -175,6 +191,12 @@ def solve(
     sigma = cov_xy = None
     if marginals:
         sigma, cov_xy = _pose_marginals(g2, graph, result, poses)
+    vc = None
+    dims = {int(X(i)): 3 for i in range(n_pose)}
+    dims[int(B(0))] = 2
+    dims.update({int(L(int(j))): 2 for j in used})
+    if components:
+        vc = variance_components(graph, result, groups, dims, robust_k=p.robust_k)
     return Solution(
         poses=poses,
         lines=out_lines,
@@ -183,6 +205,10 @@ def solve(
         position_cov=cov_xy,
         iterations=int(optimizer.iterations()),
         error=float(graph.error(result)),
+        components=vc,
+        graph=graph,
+        values=result,
+        dims=dims,
     )
 
 
@@ -231,10 +257,11 @@ def _range_error(geo: SensorGeometry, arrangement: int, direction: int, z: float
         q = values.atPose2(keys[0])
         line = values.atVector(keys[1])
         pose = np.array([q.x(), q.y(), q.theta()])
+        if jac is None:  # an error evaluation only (the same number, without derivatives)
+            return np.array([predict_range(pose, line, geo, arrangement, direction) - z])
         pred, h_pose, h_line = range_jacobians(pose, line, geo, arrangement, direction)
-        if jac is not None:
-            jac[0] = h_pose
-            jac[1] = h_line
+        jac[0] = h_pose
+        jac[1] = h_line
         return np.array([pred - z])
 
     return error

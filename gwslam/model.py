@@ -69,34 +69,26 @@ class SensorGeometry:
         )
 
 
-def _rot(a: float) -> NDArray[np.float64]:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s], [s, c]])
-
-
-_J = np.array([[0.0, -1.0], [1.0, 0.0]])  # d R(a) / da = R(a) J
-
-
-_Parts = tuple[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float, float]
-
-
-def _parts(
+def _image(
     pose: NDArray[np.float64], line: NDArray[np.float64], geo: SensorGeometry,
     arrangement: int, direction: int,
-) -> _Parts:  # fmt: skip
-    """(L, u = g' - r, g, n, x_r, y_r) of one echo."""
+) -> tuple[float, ...]:  # fmt: skip
+    """One echo's geometry in scalars (this runs once per echo and solver iteration):
+    ``u = g' - r`` (2), the receiver's offset from the generator ``x_r, y_r``, then
+    ``cos psi, sin psi``, the generator's and receiver's sensor-frame offsets (2 + 2),
+    the generator ``g`` (2), the wall normal ``n`` (2) and ``rho - n . g``."""
     psi = float(pose[2]) + float(geo.arrangement[arrangement])
-    rot = _rot(psi)
-    t = np.asarray(pose[:2], dtype=np.float64)
-    og = geo.generator
+    c, sn = math.cos(psi), math.sin(psi)
+    gx0, gy0 = float(geo.generator[0]), float(geo.generator[1])
     orx = geo.first[0 if direction > 0 else 1]
-    g = t + rot @ og
-    r = t + rot @ orx
-    n = np.array([math.cos(line[0]), math.sin(line[0])])
-    img = g + 2.0 * (float(line[1]) - float(n @ g)) * n
-    u = img - r
-    rel = orx - og
-    return float(np.hypot(u[0], u[1])), u, g, n, float(rel[0]), float(rel[1])
+    rx0, ry0 = float(orx[0]), float(orx[1])
+    tx, ty = float(pose[0]), float(pose[1])
+    gx, gy = tx + c * gx0 - sn * gy0, ty + sn * gx0 + c * gy0
+    rx, ry = tx + c * rx0 - sn * ry0, ty + sn * rx0 + c * ry0
+    nx, ny = math.cos(float(line[0])), math.sin(float(line[0]))
+    off = float(line[1]) - (nx * gx + ny * gy)
+    ux, uy = gx + 2.0 * off * nx - rx, gy + 2.0 * off * ny - ry
+    return (ux, uy, rx0 - gx0, ry0 - gy0, c, sn, gx0, gy0, rx0, ry0, gx, gy, nx, ny, off)
 
 
 def predict_range(
@@ -116,11 +108,11 @@ def predict_range(
     >>> round(predict_range(np.zeros(3), np.array([0.0, 1.0]), geo, 0, 1), 12)
     1.0
     """
-    length, _, _, _, xr, yr = _parts(pose, line, geo, arrangement, direction)
-    s = length * length - yr * yr
+    q = _image(pose, line, geo, arrangement, direction)
+    s = q[0] * q[0] + q[1] * q[1] - q[3] * q[3]
     if s < 0:
         return math.nan
-    return 0.5 * (direction * xr + math.sqrt(s))
+    return 0.5 * (direction * q[2] + math.sqrt(s))
 
 
 def range_jacobians(
@@ -135,25 +127,29 @@ def range_jacobians(
     ``R(h)`` for a body-frame step), ``d/dpsi = (I - 2 n n^T) R' o_g - R' o_r``,
     ``d/drho = 2 n`` and ``d/dphi = 2 (rho - n . g) n_perp - 2 (n_perp . g) n``.
     """
-    length, u, g, n, xr, yr = _parts(pose, line, geo, arrangement, direction)
-    s = length * length - yr * yr
-    if s <= 0 or length <= 0:
+    ux, uy, xr, yr, c, sn, gx0, gy0, rx0, ry0, gx, gy, nx, ny, off = _image(
+        pose, line, geo, arrangement, direction
+    )
+    h = float(pose[2])
+    length2 = ux * ux + uy * uy
+    s = length2 - yr * yr
+    if s <= 0 or length2 <= 0:
         raise SlamInputError("an echo's path is shorter than its receiver's offset")
     root = math.sqrt(s)
     z = 0.5 * (direction * xr + root)
-    dz_du = (0.5 / root) * u  # dz/dL * dL/du = (L / 2 root) (u / L)
-    h = float(pose[2])
-    psi = h + float(geo.arrangement[arrangement])
-    rot = _rot(psi)
-    reflect = np.eye(2) - 2.0 * np.outer(n, n)
-    orx = geo.first[0 if direction > 0 else 1]
-    d_t = reflect - np.eye(2)  # g and r both move with t
-    d_psi = reflect @ (rot @ _J @ geo.generator) - rot @ _J @ orx
-    n_perp = np.array([-n[1], n[0]])
-    d_phi = 2.0 * (float(line[1]) - float(n @ g)) * n_perp - 2.0 * float(n_perp @ g) * n
-    d_rho = 2.0 * n
-    h_pose = np.empty((1, 3))
-    h_pose[0, :2] = dz_du @ d_t @ _rot(h)
-    h_pose[0, 2] = float(dz_du @ d_psi)
-    h_line = np.array([[float(dz_du @ d_phi), float(dz_du @ d_rho)]])
+    ax, ay = 0.5 * ux / root, 0.5 * uy / root  # dz/du
+    nu = ax * nx + ay * ny
+    # d/dt = -2 n n^T, then R(h) for a body-frame step
+    wx, wy = -2.0 * nu * nx, -2.0 * nu * ny
+    ch, sh = math.cos(h), math.sin(h)
+    # d(R v)/dpsi = (-sin v_x - cos v_y, cos v_x - sin v_y); reflected for the generator
+    dgx, dgy = -sn * gx0 - c * gy0, c * gx0 - sn * gy0
+    drx, dry = -sn * rx0 - c * ry0, c * rx0 - sn * ry0
+    ndg = nx * dgx + ny * dgy
+    dpx, dpy = dgx - 2.0 * ndg * nx - drx, dgy - 2.0 * ndg * ny - dry
+    px, py = -ny, nx  # n_perp
+    npg = px * gx + py * gy
+    dphx, dphy = 2.0 * off * px - 2.0 * npg * nx, 2.0 * off * py - 2.0 * npg * ny
+    h_pose = np.array([[wx * ch + wy * sh, -wx * sh + wy * ch, ax * dpx + ay * dpy]])
+    h_line = np.array([[ax * dphx + ay * dphy, 2.0 * nu]])
     return z, h_pose, h_line

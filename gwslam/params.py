@@ -12,10 +12,12 @@ from dataclasses import dataclass
 
 from .errors import SlamInputError
 
-__all__ = ["SlamParams", "BACKENDS"]
+__all__ = ["SlamParams", "BACKENDS", "NOISE"]
 
 #: The estimation back ends, by the name ``gwogm slam --backend`` takes.
 BACKENDS = ("gtsam",)
+#: How the noise levels are set (``SlamParams.noise``, ``gwogm slam --noise``).
+NOISE = ("estimated", "fixed")
 
 
 @dataclass(frozen=True)
@@ -70,6 +72,35 @@ class SlamParams:
         Default 1e-4.
     max_iterations : int
         Levenberg-Marquardt iterations per solve. Default 100.
+    noise : str
+        ``"estimated"`` (default): the odometry's random walks and the range std above
+        are only the starting values; from the first outer iteration whose tolerance is
+        at most ``noise_from_tolerance`` on, each solve's variance components
+        (:mod:`gwslam.variance`: a group's squared whitened residuals over its
+        redundancy) rescale them, and ``noise_rounds`` more solves follow the last
+        association. Three groups: the odometry's translation rows, its heading rows
+        (``odometry_components="separate"``; or both as one group with their ratio
+        kept, ``"joint"``) and the ranges (``estimate_range_sigma``). ``"fixed"``: the
+        values above are used as they are (the estimator of the first release).
+    odometry_components : str
+        ``"separate"`` (default) or ``"joint"``, see ``noise``.
+    estimate_range_sigma : bool
+        Estimate ``range_sigma`` too (default True).
+    noise_from_tolerance : float
+        m, see ``noise``. Default 0.008 (before, the association is still coarse and a
+        wrongly associated echo would be taken for noise).
+    noise_rounds : int
+        Solves after the last association, each with the variances of the one before
+        (stopped early when every factor is within 2 % of 1). Default 4.
+    translation_bounds : (float, float)
+        m per sqrt(m), floor and ceiling of the estimated ``odometry_translation``.
+        Default (1e-5, 0.05).
+    heading_bounds_deg : (float, float)
+        deg per sqrt(m), floor and ceiling of the estimated ``odometry_heading_deg``.
+        Default (0.01, 10.0).
+    range_sigma_bounds : (float, float)
+        m, floor and ceiling of the estimated ``range_sigma``. Default (2e-4, 0.02):
+        a tenth of a wavelength's 1/100 up to a centimetre.
     """
 
     odometry_translation: float = 0.002
@@ -85,6 +116,14 @@ class SlamParams:
     tolerances: tuple[float, ...] = (0.064, 0.032, 0.016, 0.008, 0.004, 0.004)
     converged: float = 1e-4
     max_iterations: int = 100
+    noise: str = "estimated"
+    odometry_components: str = "separate"
+    estimate_range_sigma: bool = True
+    noise_from_tolerance: float = 0.008
+    noise_rounds: int = 4
+    translation_bounds: tuple[float, float] = (1e-5, 0.05)
+    heading_bounds_deg: tuple[float, float] = (0.01, 10.0)
+    range_sigma_bounds: tuple[float, float] = (2e-4, 0.02)
 
     def __post_init__(self) -> None:
         for name in (
@@ -110,3 +149,33 @@ class SlamParams:
             raise SlamInputError("SLAM parameter 'max_iterations' must be an int")
         if self.max_iterations < 1:
             raise SlamInputError("SLAM parameter 'max_iterations' must be at least 1")
+        if self.noise not in NOISE:
+            raise SlamInputError(
+                f"SLAM parameter 'noise' = {self.noise!r}: must be one of {', '.join(NOISE)}"
+            )
+        if self.odometry_components not in ("joint", "separate"):
+            raise SlamInputError(
+                f"SLAM parameter 'odometry_components' = {self.odometry_components!r}: "
+                "must be 'joint' or 'separate'"
+            )
+        if not isinstance(self.estimate_range_sigma, bool):
+            raise SlamInputError("SLAM parameter 'estimate_range_sigma' must be a bool")
+        if (
+            isinstance(self.noise_rounds, bool)
+            or not isinstance(self.noise_rounds, int)
+            or (self.noise_rounds < 0)
+        ):
+            raise SlamInputError("SLAM parameter 'noise_rounds' must be an int >= 0")
+        if not (math.isfinite(self.noise_from_tolerance) and self.noise_from_tolerance > 0):
+            raise SlamInputError("SLAM parameter 'noise_from_tolerance' must be > 0 (m)")
+        for name in ("translation_bounds", "heading_bounds_deg", "range_sigma_bounds"):
+            lo_hi = getattr(self, name)
+            if not (
+                isinstance(lo_hi, tuple) and len(lo_hi) == 2
+                and all(isinstance(v, int | float) and math.isfinite(v) for v in lo_hi)
+                and 0 < lo_hi[0] <= lo_hi[1]
+            ):  # fmt: skip
+                raise SlamInputError(
+                    f"SLAM parameter {name!r} = {lo_hi!r}: must be (floor, ceiling) "
+                    "with 0 < floor <= ceiling"
+                )

@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,8 +37,18 @@ from ogm.wall_model import WallSet, extract_walls
 from .errors import SlamInputError
 from .model import SensorGeometry
 from .params import BACKENDS, SlamParams
+from .variance import VarianceComponents
 
-__all__ = ["SlamResult", "slam", "slam_map", "reposition", "observations_of"]
+if TYPE_CHECKING:
+    from .gtsam_backend import Observations
+
+__all__ = [
+    "SlamResult", "slam", "slam_map", "reposition", "observations_of", "reestimated",
+    "estimate_noise",
+]  # fmt: skip
+
+#: A variance factor this close to 1 ends the noise rounds.
+_STEADY = 0.02
 
 
 @dataclass(frozen=True)
@@ -57,6 +68,9 @@ class SlamResult:
     n_observations : int, echoes used as ranges in the last solve
     iterations : int, outer iterations run
     backend : str
+    odometry_translation, odometry_heading_deg, range_sigma : float
+        The noise levels of the final solve (m per sqrt(m), deg per sqrt(m), m): the
+        ``SlamParams`` ones with ``noise="fixed"``, else as estimated from the data
     """
 
     poses: NDArray[np.float64]
@@ -69,6 +83,9 @@ class SlamResult:
     n_observations: int
     iterations: int
     backend: str
+    odometry_translation: float
+    odometry_heading_deg: float
+    range_sigma: float
 
 
 def reposition(table: EchoTable, ds: Dataset) -> EchoTable:
@@ -107,6 +124,68 @@ def observations_of(found: WallSet, table: EchoTable) -> tuple[object, NDArray[n
     )
     lines = np.array([[w.phi, w.rho] for w in found.walls], dtype=np.float64).reshape(-1, 2)
     return obs, lines
+
+
+def reestimated(sp: SlamParams, vc: VarianceComponents) -> tuple[SlamParams, bool]:
+    """``sp`` with its noise levels rescaled by the variance components ``vc`` (a std by
+    the square root of its group's factor, within the ``SlamParams`` bounds), and
+    whether every factor was within 2 % of 1 (the estimate is steady)."""
+    f = vc.factor
+    if sp.odometry_components == "joint":
+        num = vc.squares["translation"] + vc.squares["heading"]
+        den = vc.expected["translation"] + vc.expected["heading"]
+        ft = fh = num / den if den > 1e-9 else math.nan
+    else:
+        ft, fh = f["translation"], f["heading"]
+    fr = f["range"] if sp.estimate_range_sigma else 1.0
+
+    def scaled(v: float, factor: float, bounds: tuple[float, float]) -> float:
+        if not math.isfinite(factor):
+            return v
+        return float(min(max(v * math.sqrt(factor), bounds[0]), bounds[1]))
+
+    deg = sp.heading_bounds_deg
+    new = dataclasses.replace(
+        sp,
+        odometry_translation=scaled(sp.odometry_translation, ft, sp.translation_bounds),
+        odometry_heading_deg=scaled(sp.odometry_heading_deg, fh, deg),
+        range_sigma=scaled(sp.range_sigma, fr, sp.range_sigma_bounds),
+    )
+    steady = all(
+        (not math.isfinite(x)) or abs(x - 1.0) <= _STEADY
+        or (a == b)  # held at a bound: no further change
+        for x, a, b in (
+            (ft, new.odometry_translation, sp.odometry_translation),
+            (fh, new.odometry_heading_deg, sp.odometry_heading_deg),
+            (fr, new.range_sigma, sp.range_sigma),
+        )
+    )  # fmt: skip
+    return new, steady
+
+
+def estimate_noise(
+    believed: NDArray[np.float64],
+    initial: NDArray[np.float64],
+    lines: NDArray[np.float64],
+    obs: Observations,
+    geo: SensorGeometry,
+    sp: SlamParams,
+    rounds: int | None = None,
+) -> SlamParams:
+    """``sp`` with its noise levels estimated from one association: up to ``rounds``
+    (default ``sp.noise_rounds``) solves, each followed by :func:`reestimated`, from
+    ``initial``; stops early when the estimate is steady."""
+    from .gtsam_backend import solve
+
+    est = initial
+    for _ in range(sp.noise_rounds if rounds is None else rounds):
+        sol = solve(believed, est, lines, obs, geo, sp, components=True)
+        est = sol.poses
+        assert sol.components is not None
+        sp, steady = reestimated(sp, sol.components)
+        if steady:
+            break
+    return sp
 
 
 def _walls_at(
@@ -162,28 +241,34 @@ def slam(
     sol = None
     done = 0
     n = len(sp.tolerances)
+    estimating = sp.noise == "estimated"
     for k, tol in enumerate(sp.tolerances):
         found, _ = _walls_at(dataclasses.replace(ds, pose=est), table, p, tol)
-        obs, lines = observations_of(found, table)
-        if len(obs) == 0:  # type: ignore[arg-type]
+        found_obs, found_lines = observations_of(found, table)
+        if len(found_obs) == 0:  # type: ignore[arg-type]
             if sol is None:
                 raise SlamInputError(
                     f"{ds.path}: the wall mapper found no wall to localise against"
                 )
-            break
+            break  # keep the last association that found walls
+        obs, lines = found_obs, found_lines
         last = k == n - 1
-        sol = solve(believed, est, lines, obs, geo, sp, marginals=last)  # type: ignore[arg-type]
+        vce = estimating and tol <= sp.noise_from_tolerance
+        sol = solve(believed, est, lines, obs, geo, sp, components=vce)  # type: ignore[arg-type]
         moved = float(np.max(np.hypot(*(sol.poses[:, :2] - est[:, :2]).T)))
         est = sol.poses
         done = k + 1
-        if last:
-            break
-        if moved < sp.converged and tol == sp.tolerances[-1]:
-            sol = solve(believed, est, lines, obs, geo, sp, marginals=True)  # type: ignore[arg-type]
+        if vce:
+            assert sol.components is not None
+            sp, _ = reestimated(sp, sol.components)
+        if last or (moved < sp.converged and tol == sp.tolerances[-1]):
             break
     assert sol is not None
-    if sol.pose_sigma is None or sol.position_cov is None:
-        sol = solve(believed, est, lines, obs, geo, sp, marginals=True)  # type: ignore[arg-type]
+    if estimating:
+        sp = estimate_noise(believed, est, lines, obs, geo, sp)  # type: ignore[arg-type]
+    # the reported poses and marginals are those of one solve with the final noise
+    sol = solve(believed, est, lines, obs, geo, sp, marginals=True)  # type: ignore[arg-type]
+    est = sol.poses
     assert sol.pose_sigma is not None and sol.position_cov is not None
     return SlamResult(
         poses=est,
@@ -196,6 +281,9 @@ def slam(
         n_observations=len(obs),  # type: ignore[arg-type]
         iterations=done,
         backend=backend,
+        odometry_translation=sp.odometry_translation,
+        odometry_heading_deg=sp.odometry_heading_deg,
+        range_sigma=sp.range_sigma,
     )
 
 

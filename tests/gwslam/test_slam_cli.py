@@ -83,6 +83,7 @@ def test_truth_is_never_read_and_the_result_is_bit_identical(
         (["--backend", "pf"], "invalid choice"),
         (["--range-sigma", "-1"], "--range-sigma"),
         (["--odometry-heading-deg", "nan"], "--odometry-heading-deg"),
+        (["--noise", "guessed"], "invalid choice"),
     ],
 )
 def test_bad_options_exit_2(
@@ -115,3 +116,4 @@ def test_a_broken_slam_group_is_a_format_error(
 
 def test_the_cli_offers_the_library_backends() -> None:
     assert slam_cmds.BACKENDS == gwslam.BACKENDS
+    assert slam_cmds.NOISE == gwslam.params.NOISE
