@@ -54,8 +54,42 @@ class ExploreParams:
     frames : int
         Frames of the strip.
     wall_every : int
-        Poses between two refits of the mapper's walls, which the planner takes as
-        obstacles beside the live map's occupied cells (0: never).
+        Poses between two refits of the mapper's walls, which the planner then takes as
+        obstacles beside the opaque reflectors' cells (0, the default: never; the
+        opaque cells already hold every edge heard, and a refit costs the wall
+        model's fit of every echo so far).
+    standoff : float or None
+        m, how far the robot's centre keeps from every opaque reflector it has heard
+        (plus the session's ``safety_margin``), if more than its footprint; None = the
+        session's ``blind_range``: a wall kept outside the blind zone keeps being heard
+        as the robot moves along it, so its whole length gets mapped before the robot
+        could come near a part of it that was never heard.
+    vouched_radius : float or None
+        m, every cell this near a position the robot drives to must be vouched for as
+        plate (:attr:`ogm.online.OnlineMapper.vouched`, or the footprint of a pose
+        driven to); None: no such rule. Default 0.03.
+    start_radius : float or None
+        m, radius of plate taken as known about the start pose (where the robot was
+        placed, the operator's promise); None = the session's ``blind_range``.
+    candidates_anywhere : bool
+        Candidates are every reachable traversable cell (True, default: a pose whose
+        beams would see unknown cells, however far the frontier lies from where the
+        robot can stand) or only those facing a frontier (False).
+    gain_reach : float
+        m, range of the gain estimate (default 0.25).
+    unknown_clearance : float
+        m, how far the centre keeps from unknown cells (default 0.015).
+    max_candidates : int
+        Most candidates whose gain is computed per plan.
+    wall_ends : bool
+        When no frontier is worth a move, drive to views of the walls found so far
+        beyond their open ends (:meth:`explore.planner.Planner.wall_end_plan`), until
+        none is left (default True): coverage does not need them, the map's walls do.
+    wall_ends_every : int
+        Poses between two refits of the walls in that phase.
+    taut : bool
+        Drive along the shortest grid path pulled taut (string pulling: straight lines
+        through the cells the path may use) rather than cell by cell (default True).
     """
 
     planner: str = "frontier"
@@ -64,7 +98,17 @@ class ExploreParams:
     min_gain: float = 0.004
     session: SessionParams = field(default_factory=SessionParams)
     frames: int = 6
-    wall_every: int = 5
+    wall_every: int = 0
+    standoff: float | None = None
+    vouched_radius: float | None = 0.03
+    start_radius: float | None = None
+    candidates_anywhere: bool = True
+    gain_reach: float = 0.25
+    unknown_clearance: float = 0.015
+    max_candidates: int = 300
+    wall_ends: bool = True
+    taut: bool = True
+    wall_ends_every: int = 3
 
 
 @dataclass
@@ -121,17 +165,25 @@ def _plan_params(s: Scenario, session: Session, p: ExploreParams) -> PlanParams:
     mp = session.mapper.params
     assert mp.beta is not None
     heading = float(session.start[2]) if session.start is not None else 0.0
+    blind = session.params.blind_range or 0.0
+    standoff = blind if p.standoff is None else p.standoff
     return PlanParams(
-        clearance=session.clearance + session.params.safety_margin,
+        clearance=max(session.clearance, standoff) + session.params.safety_margin,
         step=p.step if p.step is not None else float(s.robot.step),
         heading=heading,
         arrangements=tuple(float(a) for a in np.deg2rad(s.robot.arrangements_deg)),
         beta=float(mp.beta),
         # what one pose can reveal of unknown cells: a cone without an echo sweeps the
         # live map free this far (an echo, beyond, is not foreseen)
-        reach=min(float(mp.z_max), session.params.live_no_echo_range or float(mp.z_max)),
+        reach=min(float(mp.z_max), p.gain_reach),
         min_gain=p.min_gain,
-        unknown_clearance=0.015,
+        unknown_clearance=p.unknown_clearance,
+        footprint=session.clearance,
+        vouched_radius=p.vouched_radius if session.params.blind_range is not None else None,
+        start_radius=(blind or None) if p.start_radius is None else p.start_radius,
+        candidates_anywhere=p.candidates_anywhere,
+        taut=p.taut,
+        max_candidates=p.max_candidates,
     )
 
 
@@ -167,6 +219,7 @@ def explore(
     pose = session.start.copy()
     planner: Planner | None = None
     walls: NDArray[np.float64] | None = None
+    ending = False  # the second phase: views of the walls' open ends
     while True:
         if not session.step(pose):
             stop = "crash"
@@ -187,7 +240,16 @@ def explore(
         n = len(session.measurements)
         if p.wall_every > 0 and (walls is None or n % p.wall_every == 0):
             walls = session.mapper.wall_segments()
-        plan = planner.plan(session.live, pose, walls)
+        plan = None if ending else planner.plan(session.live, pose, walls, *_sure_layers(session))
+        if p.wall_ends and (plan is None or plan.pose is None):
+            # no frontier worth a move: view the walls beyond their open ends
+            if not ending or n % p.wall_ends_every == 0 or walls is None:
+                walls = session.mapper.wall_segments()
+            ending = True
+            plan = planner.wall_end_plan(
+                session.live, pose, walls, session.poses, *_sure_layers(session)
+            )
+        assert plan is not None
         plan_times.append(time.perf_counter() - t0)
         if plan.pose is None:
             stop = f"done: {plan.reason}"
@@ -203,6 +265,18 @@ def explore(
     )
 
 
+def _sure_layers(
+    session: Session,
+) -> tuple[NDArray[np.bool_] | None, NDArray[np.bool_] | None]:
+    """The vouched-for cells and the opaque reflectors' cells of the session's mapper,
+    or (None, None) when it keeps neither (no ``blind_range``)."""
+    m = session.mapper
+    assert m is not None
+    if m.vouch is None:
+        return None, None
+    return m.vouched, m.opaque
+
+
 def _reachable_candidates(
     planner: Planner,
     session: Session,
@@ -211,14 +285,11 @@ def _reachable_candidates(
 ) -> NDArray[np.bool_]:
     """Cells a frontier could be sensed from that the robot can reach (for the report
     of the frontiers left: a cluster without one is unreachable)."""
-    from ._plan_kernel import path_costs
-
-    L = planner.layers(session.live, walls)
-    r0, c0 = planner.cell_of(float(pose[0]), float(pose[1]))
-    if not planner.grid.contains(np.asarray(r0), np.asarray(c0)):
+    L = planner.layers(session.live, walls, *_sure_layers(session))
+    paths = planner.paths(L, pose)
+    if paths is None:
         return np.zeros(planner.grid.shape, dtype=bool)
-    cost, _ = path_costs(planner.escape(L, r0, c0), r0, c0)
-    return L["candidate_zone"] & np.isfinite(cost) & (cost > 0)
+    return L["candidate_zone"] & np.isfinite(paths.cost) & (paths.cost > 0)
 
 
 def _write_path_csv(run: ExploreRun, path: Path) -> None:

@@ -1,29 +1,33 @@
 """Frontier planners: the next pose from the current map and the believed pose alone.
 
 The planner sees the live log-odds grid of :class:`ogm.online.OnlineMapper` (at the
-planning resolution), the mapper's wall segments (refitted every few poses) and the
-believed poses the robot has been driven to; it never sees the plate outline, the true
-poses or the A-scans.
+planning resolution), the mapper's two sure layers (the cells vouched for as plate, and
+the opaque reflectors' cells), optionally the mapper's wall segments, and the believed
+poses the robot has been driven to; it never sees the plate outline, the true poses or
+the A-scans.
 
-- Cells: occupied (p >= 0.65, :func:`ogm.grid.occupancy_masks`, plus the cells the wall
-  segments cross), free (log-odds <= :data:`FREE_LOG_ODDS`: swept free by at least one
-  cone), the rest unknown. Small discs (``unknown_clearance`` + 1 cell) about the
-  believed poses driven to are known free too, so that the robot can leave where it
-  stands.
-- Traversable: known-free cells at least ``clearance`` (footprint + safety margin) from
-  every occupied cell and from the grid's border, and at least ``unknown_clearance``
-  from every unknown cell. Paths are shortest 8-connected paths through traversable
-  cells (Dijkstra, :func:`explore._plan_kernel.path_costs`); within ``clearance`` of
-  the robot known-free cells are allowed too (:meth:`Planner.escape`), so that a
-  reflector seen after the robot came does not trap it.
-- Frontier: known-free cells beside (4-neighbour) an unknown cell; clusters are the
-  8-connected components. A *candidate* is a traversable cell at most two cells beyond
-  ``unknown_clearance`` from an unknown cell (it faces a frontier), reachable, and at
-  least half a ``step`` of path from the robot (nearer, the beams would see what they
-  saw).
+- Cells: obstacles (the opaque reflectors' cells, :attr:`ogm.online.OnlineMapper.opaque`:
+  every edge or hole echo heard, which no later free sweep erases; without them the
+  map's occupied cells, p >= 0.65; plus the cells the wall segments cross), known (swept
+  free, log-odds <= :data:`FREE_LOG_ODDS`, or occupied but no obstacle: a weld, which a
+  crawler drives over), the rest unknown. The footprint disc about each pose driven to
+  is known free too, and a disc of ``start_radius`` about the first.
+- Traversable: known cells at least ``clearance`` (the larger of the footprint and the
+  standoff, plus a safety margin) from every obstacle and from the grid's border, at
+  least ``unknown_clearance`` from every unknown cell and, with ``vouched_radius``, with
+  every cell within it vouched for as plate (swept by a beam on its way to an echo from
+  beyond the blind zone) or driven over. Paths are shortest 8-connected paths through
+  traversable cells (Dijkstra, :func:`explore._plan_kernel.path_costs`); within
+  ``clearance`` of the robot known cells are allowed too (:meth:`Planner.escape`), so
+  that a reflector seen after the robot came does not trap it.
+- Frontier: known cells beside (4-neighbour) an unknown cell; clusters are the
+  8-connected components. A *candidate* is a reachable traversable cell at least half a
+  ``step`` of path from the robot (nearer, the beams would see what they saw); with
+  ``candidates_anywhere`` False, only one at most two cells beyond ``unknown_clearance``
+  from an unknown cell (facing a frontier).
 - Gain of a candidate: the unknown area (m^2) its beams would cross, rays over
   ``[-beta, beta]`` about every beam direction (forward and backward of each
-  arrangement at the fixed heading) up to ``reach`` or the first occupied cell
+  arrangement at the fixed heading) up to ``reach`` or the first obstacle
   (:func:`explore._plan_kernel.beam_gain`). A move is *worth it* when the gain is at
   least ``min_gain``.
 
@@ -53,7 +57,16 @@ from ._plan_kernel import beam_gain, path_costs
 #: (``l_free`` 0.4 about a prior of 0), where the map's rule (p <= 0.25) needs three.
 FREE_LOG_ODDS = -0.2
 
-__all__ = ["PLANNERS", "PlanParams", "Plan", "Frontier", "Planner"]
+__all__ = ["PLANNERS", "PlanParams", "Plan", "Paths", "Frontier", "Planner", "open_end_views"]
+
+#: m, two wall ends nearer than this are joined (a corner the wall model closed).
+WALL_END_JOIN = 0.03
+#: Steps beyond an open wall end to a view of it (the views of :meth:`Planner.wall_end_plan`).
+WALL_END_STEPS = 4
+#: m, a view's distance from the wall's line beyond ``clearance``.
+WALL_END_OFFSET = 0.03
+#: Steps within which a pose driven to has seen a view.
+WALL_END_SEEN = 1.2
 
 #: The planners of ``gwogm explore --planner``.
 PLANNERS = ("frontier", "random-frontier", "gain")
@@ -85,6 +98,23 @@ class PlanParams:
         Most candidates whose gain is computed per plan (evenly spaced in cell order).
     min_frontier : int
         Cells of the smallest frontier cluster reported.
+    unknown_clearance : float or None
+        m, how far the centre keeps from unknown cells (None: ``clearance``).
+    footprint : float or None
+        m, radius of the disc about each pose driven to that is known free (the robot
+        stood there without touching an edge); None: ``keep_from_unknown`` + 1 cell.
+    vouched_radius : float or None
+        m, with a ``vouched`` layer given to :meth:`Planner.layers`: every cell this
+        near a traversable cell is vouched for as plate or lies in a driven footprint.
+    start_radius : float or None
+        m, radius of the known-free disc about the first pose (the operator placed the
+        robot at least this far from every edge); None: ``footprint``.
+    candidates_anywhere : bool
+        Every reachable traversable cell is a candidate (True) or only those facing a
+        frontier (False).
+    taut : bool
+        Move along the path pulled taut through the cells it may use (True) or along
+        the 8-connected grid path (False).
     """
 
     clearance: float
@@ -97,11 +127,16 @@ class PlanParams:
     max_candidates: int = 300
     min_frontier: int = 3
     unknown_clearance: float | None = None
+    footprint: float | None = None
+    vouched_radius: float | None = None
+    start_radius: float | None = None
+    candidates_anywhere: bool = False
+    taut: bool = False
 
     @property
     def keep_from_unknown(self) -> float:
         """m, how far the centre keeps from unknown cells (default half ``clearance``)."""
-        return 0.5 * self.clearance if self.unknown_clearance is None else self.unknown_clearance
+        return self.clearance if self.unknown_clearance is None else self.unknown_clearance
 
 
 @dataclass(frozen=True)
@@ -123,6 +158,50 @@ class Plan:
     goal: tuple[float, float] | None
     reason: str
     candidates: int = 0
+
+
+def _distance(cells: NDArray[np.bool_], res: float) -> NDArray[np.float64]:
+    """m, each cell's distance to the nearest True cell of ``cells`` (inf if none)."""
+    if not cells.any():
+        return np.full(cells.shape, np.inf)
+    return np.asarray(ndimage.distance_transform_edt(~cells), dtype=np.float64) * res
+
+
+@dataclass(frozen=True)
+class Paths:
+    """Shortest paths from the robot's cell ``start`` (row, col) through ``usable``:
+    each cell's length (cells) and predecessor (:func:`explore._plan_kernel.path_costs`)."""
+
+    start: tuple[int, int]
+    usable: NDArray[np.bool_]
+    cost: NDArray[np.float64]
+    prev: NDArray[np.int64]
+
+
+def open_end_views(walls: NDArray[np.float64], step: float, offset: float) -> NDArray[np.float64]:
+    """(k, 2) m, the views of the open ends of ``walls`` ((n, 4) m segments): for each end
+    that no other wall's end lies within :data:`WALL_END_JOIN` of, the points
+    ``j step`` beyond it along the wall (``j = 1 .. WALL_END_STEPS``) at ``offset`` from
+    its line, on either side; the starts of the segments first, then their ends."""
+    seg = np.asarray(walls, dtype=np.float64).reshape(-1, 4)
+    n = len(seg)
+    ends = np.concatenate([seg[:, :2], seg[:, 2:]])  # (2n, 2)
+    owner = np.concatenate([np.arange(n), np.arange(n)])
+    views: list[NDArray[np.float64]] = []
+    for e in range(2 * n):
+        other = owner != owner[e]
+        if other.any() and np.hypot(*(ends[other] - ends[e]).T).min() < WALL_END_JOIN:
+            continue
+        a, b = ends[e], ends[(e + n) % (2 * n)]  # the open end and the wall's other end
+        length = float(np.hypot(*(a - b)))
+        if length <= 0:
+            continue
+        u = (a - b) / length  # along the wall, out of its open end
+        normal = np.array([-u[1], u[0]])
+        for j in range(1, WALL_END_STEPS + 1):
+            for side in (1.0, -1.0):
+                views.append(a + u * (j * step) + side * offset * normal)
+    return np.array(views).reshape(-1, 2)
 
 
 @dataclass
@@ -151,8 +230,14 @@ class Planner:
         self.swath = np.zeros(self.grid.shape, dtype=bool)
         self.rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(7, 1)))
         ny, nx = self.grid.shape
-        self._yy, self._xx = np.mgrid[0:ny, 0:nx]
-        self._disc = self._disc_offsets(self.params.keep_from_unknown + self.grid.resolution)
+        yy, xx = np.mgrid[0:ny, 0:nx]
+        #: m, each cell centre's distance to the grid's border
+        self._border = (np.minimum(np.minimum(yy, ny - 1 - yy), np.minimum(xx, nx - 1 - xx))
+                        + 0.5) * self.grid.resolution  # fmt: skip
+        fp = self.params.footprint
+        self._disc = self._disc_offsets(
+            (self.params.keep_from_unknown + self.grid.resolution) if fp is None else fp
+        )
 
     def _disc_offsets(self, radius: float) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
         r = int(math.ceil(radius / self.grid.resolution))
@@ -167,48 +252,83 @@ class Planner:
     def visit(self, pose: NDArray[np.float64]) -> None:
         """Mark the footprint disc about a believed pose as known free."""
         r, c = self.cell_of(float(pose[0]), float(pose[1]))
-        rr, cc = r + self._disc[0], c + self._disc[1]
+        disc = self._disc
+        if not self.swath.any() and self.params.start_radius is not None:
+            disc = self._disc_offsets(self.params.start_radius)
+        rr, cc = r + disc[0], c + disc[1]
         ok = self.grid.contains(rr, cc)
         self.swath[rr[ok], cc[ok]] = True
 
     # ---- the map as the planner reads it ------------------------------------------------
     def layers(
-        self, log_odds: NDArray[np.float32], walls: NDArray[np.float64] | None = None
+        self,
+        log_odds: NDArray[np.float32],
+        walls: NDArray[np.float64] | None = None,
+        vouched: NDArray[np.bool_] | None = None,
+        obstacles: NDArray[np.bool_] | None = None,
     ) -> dict[str, NDArray[np.bool_]]:
         """occupied, known_free, unknown, traversable and frontier cells of the map;
-        ``walls`` ((n, 4) m segments of the mapper's wall model) count as occupied."""
+        ``walls`` ((n, 4) m segments of the mapper's wall model) count as occupied.
+
+        ``vouched`` (bool, the live grid): the cells vouched for as plate
+        (:attr:`ogm.online.OnlineMapper.vouched`), for ``vouched_radius``.
+        ``obstacles`` (bool): the reflectors the robot cannot cross
+        (:attr:`ogm.online.OnlineMapper.opaque`); given, they replace the map's occupied
+        cells as obstacles, and the map's other occupied cells (a weld's echoes) are
+        known and passable."""
         occ, _ = occupancy_masks(log_odds)
+        passable = np.zeros(occ.shape, dtype=bool)
+        if obstacles is not None:
+            # the reflectors the robot cannot cross are the given ones; the map's other
+            # occupied cells (a weld's echoes) are known and passable
+            passable, occ = occ & ~obstacles, obstacles.copy()
         if walls is not None and len(walls):
             from eval.map_scores import Grid, rasterise_segments
 
             g = self.grid
             occ = occ | rasterise_segments(walls, Grid(g.origin, g.resolution, g.shape))
         free = np.asarray(log_odds) <= FREE_LOG_ODDS
-        known = (free | self.swath) & ~occ
+        known = (free | self.swath | passable) & ~occ
         unknown = ~occ & ~known
+        P = self.params
         res = self.grid.resolution
-        d_occ = (
-            ndimage.distance_transform_edt(~occ) * res if occ.any() else np.full(occ.shape, np.inf)
-        )
-        self._d_occ = d_occ
-        ny, nx = self.grid.shape
-        border = (
-            np.minimum(
-                np.minimum(self._yy, ny - 1 - self._yy), np.minimum(self._xx, nx - 1 - self._xx)
-            )
-            + 0.5
-        ) * res
-        d_unk = ndimage.distance_transform_edt(~unknown) * res if unknown.any() else np.inf
-        trav = (
-            known
-            & (d_occ >= self.params.clearance)
-            & (d_unk >= self.params.keep_from_unknown)
-            & (border >= self.params.clearance)
-        )
-        pad = np.pad(unknown, 1, constant_values=False)
-        near_unknown = pad[:-2, 1:-1] | pad[2:, 1:-1] | pad[1:-1, :-2] | pad[1:-1, 2:]
-        frontier = known & near_unknown
-        zone = trav & (d_unk <= self.params.keep_from_unknown + 2.0 * res)
+        trav = np.zeros(occ.shape, dtype=bool)
+        frontier = np.zeros(occ.shape, dtype=bool)
+        zone = np.zeros(occ.shape, dtype=bool)
+        self._d_occ = np.full(occ.shape, np.inf)
+        sure_rule = vouched is not None and P.vouched_radius is not None
+        # the cells that can be traversable: known ones, and with the vouched rule only
+        # those vouched for or driven over (far fewer: no free sweep of a beam that heard
+        # nothing, no sweep beyond the first echo)
+        core = known & (vouched | self.swath) if vouched is not None and sure_rule else known
+        rows = np.flatnonzero(core.any(axis=1))
+        if rows.size:
+            # the distances are needed only about those cells: within their box grown by
+            # the largest distance compared (plus two cells), every test below is exact
+            # for the cells of the box (a nearer cell of the other kind lies inside it)
+            cols = np.flatnonzero(core.any(axis=0))
+            reach = max(P.clearance, P.keep_from_unknown, P.vouched_radius or 0.0)
+            grow = int(math.ceil(reach / res)) + 2
+            ny, nx = occ.shape
+            r0, r1 = max(0, int(rows[0]) - grow), min(ny, int(rows[-1]) + grow + 1)
+            c0, c1 = max(0, int(cols[0]) - grow), min(nx, int(cols[-1]) + grow + 1)
+            box = (slice(r0, r1), slice(c0, c1))
+            o, k, u = occ[box], known[box], unknown[box]
+            d_occ = _distance(o, res)
+            self._d_occ[box] = d_occ
+            d_unk = _distance(u, res)
+            t = k & (d_occ >= P.clearance) & (d_unk >= P.keep_from_unknown)
+            t &= self._border[box] >= P.clearance
+            if sure_rule:
+                assert vouched is not None and P.vouched_radius is not None
+                sure = vouched[box] | self.swath[box]
+                t &= _distance(~sure, res) >= P.vouched_radius
+            trav[box] = t
+            pu = np.pad(unknown, 1, constant_values=False)
+            near_unknown = pu[:-2, 1:-1] | pu[2:, 1:-1] | pu[1:-1, :-2] | pu[1:-1, 2:]
+            frontier = known & near_unknown
+            facing = d_unk <= P.keep_from_unknown + 2.0 * res
+            zone[box] = t if P.candidates_anywhere else t & facing
         return {
             "candidate_zone": zone,
             "occupied": occ,
@@ -270,16 +390,18 @@ class Planner:
         log_odds: NDArray[np.float32],
         pose: NDArray[np.float64],
         walls: NDArray[np.float64] | None = None,
+        vouched: NDArray[np.bool_] | None = None,
+        obstacles: NDArray[np.bool_] | None = None,
     ) -> Plan:
         """The next believed pose from the live map, the mapper's walls (segments, m)
         and the current believed pose."""
         P = self.params
         res = self.grid.resolution
-        L = self.layers(log_odds, walls)
-        r0, c0 = self.cell_of(float(pose[0]), float(pose[1]))
-        if not self.grid.contains(np.asarray(r0), np.asarray(c0)):
+        L = self.layers(log_odds, walls, vouched, obstacles)
+        paths = self.paths(L, pose)
+        if paths is None:
             return Plan(None, None, "the robot is outside the planning grid")
-        cost, prev = path_costs(self.escape(L, r0, c0), r0, c0)
+        cost = paths.cost
         # a goal nearer than half a step is no move: the beams would see what they saw
         cand = L["candidate_zone"] & np.isfinite(cost) & (cost * res >= 0.5 * P.step)
         rows, cols = np.nonzero(cand)
@@ -305,10 +427,74 @@ class Planner:
             i = int(np.argmax(gain / (d + 0.1)))
         else:
             i = self._random_goal(rows, cols, d, L)
-        goal = (int(rows[i]), int(cols[i]))
-        nxt = self._advance(prev, (r0, c0), goal, pose)
+        return self._toward(paths, (int(rows[i]), int(cols[i])), pose, "moving", int(rows.size))
+
+    def wall_end_plan(
+        self,
+        log_odds: NDArray[np.float32],
+        pose: NDArray[np.float64],
+        walls: NDArray[np.float64],
+        visited: NDArray[np.float64],
+        vouched: NDArray[np.bool_] | None = None,
+        obstacles: NDArray[np.bool_] | None = None,
+    ) -> Plan:
+        """The next pose toward a view of a wall beyond one of its open ends, once no
+        frontier is worth a move (the second phase of an exploration).
+
+        A wall is drawn where echoes met it at normal incidence, and an edge is heard so
+        only from a pose whose perpendicular foot falls on it: the open ends of the
+        walls found so far (``walls``, (n, 4) m; an end is open when no other wall ends
+        within :data:`WALL_END_JOIN` of it) are where an edge may go on unheard. The
+        views are the points ``k`` steps beyond an open end along the wall
+        (``k = 1 .. WALL_END_STEPS``) at ``clearance + WALL_END_OFFSET`` from its line,
+        on either side; the goal is the nearest reachable traversable one (path length)
+        farther than ``WALL_END_SEEN`` steps from every pose driven to (``visited``,
+        (m, 3): from there the wall was heard about that view's foot). None when there is
+        none."""
+        P = self.params
+        res = self.grid.resolution
+        L = self.layers(log_odds, walls, vouched, obstacles)
+        paths = self.paths(L, pose)
+        views = open_end_views(walls, P.step, P.clearance + WALL_END_OFFSET)
+        if paths is None or not len(views):
+            return Plan(None, None, "no wall end to view")
+        ok = np.ones(len(views), dtype=bool)
+        seen = np.asarray(visited, dtype=np.float64).reshape(-1, 3)[:, :2]
+        if seen.size:
+            near = np.hypot(
+                views[:, None, 0] - seen[None, :, 0], views[:, None, 1] - seen[None, :, 1]
+            )
+            ok &= near.min(axis=1) >= WALL_END_SEEN * P.step
+        r, c = self.grid.world_to_index(views[:, 0], views[:, 1])
+        ok &= self.grid.contains(r, c)
+        r, c = np.where(ok, r, 0), np.where(ok, c, 0)
+        ok &= L["traversable"][r, c] & np.isfinite(paths.cost[r, c])
+        ok &= paths.cost[r, c] * res >= 0.5 * P.step
+        if not ok.any():
+            return Plan(None, None, "no wall end to view")
+        i = int(np.argmin(np.where(ok, paths.cost[r, c], np.inf)))  # the first of the nearest
+        return self._toward(paths, (int(r[i]), int(c[i])), pose, "viewing a wall end")
+
+    def paths(self, L: dict[str, NDArray[np.bool_]], pose: NDArray[np.float64]) -> Paths | None:
+        """The shortest paths from the robot's cell at ``pose`` through the cells it may
+        use (:meth:`escape` of the layers ``L`` of the same map), or None when it is off
+        the grid."""
+        r0, c0 = self.cell_of(float(pose[0]), float(pose[1]))
+        if not self.grid.contains(np.asarray(r0), np.asarray(c0)):
+            return None
+        usable = self.escape(L, r0, c0)
+        cost, prev = path_costs(usable, r0, c0)
+        return Paths((r0, c0), usable, cost, prev)
+
+    def _toward(
+        self, paths: Paths, goal: tuple[int, int], pose: NDArray[np.float64], reason: str,
+        candidates: int = 0,
+    ) -> Plan:  # fmt: skip
+        """The plan of one step toward the cell ``goal`` along ``paths``."""
+        usable = paths.usable if self.params.taut else None
+        nxt = self._advance(paths.prev, paths.start, goal, pose, usable)
         gx, gy = self.grid.index_to_world(goal[0], goal[1])
-        return Plan(nxt, (float(gx), float(gy)), "moving", int(rows.size))
+        return Plan(nxt, (float(gx), float(gy)), reason, candidates)
 
     def _random_goal(
         self, rows: NDArray[np.intp], cols: NDArray[np.intp], d: NDArray[np.float64],
@@ -332,12 +518,38 @@ class Planner:
         self.goal = (int(rows[i]), int(cols[i]))
         return i
 
+    def _visible(
+        self, a: NDArray[np.float64], b: NDArray[np.float64], usable: NDArray[np.bool_]
+    ) -> bool:
+        """Whether the segment a-b (m) stays in ``usable`` cells (sampled every half cell)."""
+        n = max(2, int(math.ceil(2.0 * float(np.hypot(*(b - a))) / self.grid.resolution)) + 1)
+        t = np.linspace(0.0, 1.0, n)
+        r, c = self.grid.world_to_index(a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]))
+        r, c = np.asarray(r, dtype=np.intp), np.asarray(c, dtype=np.intp)
+        if not self.grid.contains(r, c).all():
+            return False
+        return bool(usable[r, c].all())
+
+    def _taut(self, pts: NDArray[np.float64], usable: NDArray[np.bool_]) -> NDArray[np.float64]:
+        """The grid path ``pts`` (m) pulled taut: from each kept point, on to the farthest
+        later point in straight sight through ``usable`` cells (string pulling)."""
+        out = [pts[0]]
+        i = 0
+        while i < len(pts) - 1:
+            j = len(pts) - 1
+            while j > i + 1 and not self._visible(pts[i], pts[j], usable):
+                j -= 1
+            out.append(pts[j])
+            i = j
+        return np.array(out)
+
     def _advance(
         self, prev: NDArray[np.int64], start: tuple[int, int], goal: tuple[int, int],
-        pose: NDArray[np.float64],
+        pose: NDArray[np.float64], usable: NDArray[np.bool_] | None = None,
     ) -> NDArray[np.float64]:  # fmt: skip
         """The pose ``step`` m along the shortest path from ``pose`` to ``goal`` (the
-        goal itself when nearer), at the fixed heading."""
+        goal itself when nearer), at the fixed heading; with ``usable`` (the cells the
+        path may use), along the path pulled taut through them."""
         nx = self.grid.shape[1]
         cells = []
         v = goal[0] * nx + goal[1]
@@ -350,6 +562,8 @@ class Planner:
         c = np.array([c % nx for c in cells])
         x, y = self.grid.index_to_world(r, c)
         pts = np.column_stack([np.concatenate([[pose[0]], x]), np.concatenate([[pose[1]], y])])
+        if usable is not None and len(pts) > 2:
+            pts = self._taut(pts, usable)
         seg = np.hypot(*np.diff(pts, axis=0).T)
         along = np.concatenate([[0.0], np.cumsum(seg)])
         target = min(self.params.step, float(along[-1]))

@@ -68,6 +68,19 @@ class SessionParams:
     safety_margin : float
         m, what the planner keeps beyond the footprint from the occupied cells it knows
         (the map's edges are a cell or two off and end before the corners do).
+    blind_range : float or None
+        m, the range inside which the sensor does not hear an edge where it is: its echo
+        merges with the direct signal and the transducers' ring-down, and is lost or
+        reported centimetres short. Default 0.15: on the FEA plate's sensor an edge
+        0.125 m behind the generator is heard at its range, one at 0.118 m is missed and
+        one at 0.105 m is reported at 0.065 m (``tests/explore/test_blind_range.py``).
+        The live map then keeps the cells vouched for as plate and the opaque
+        reflectors' cells (:class:`ogm.online.OnlineMapper`, ``vouch_beyond``), which
+        the planner's safety rules read; None: neither.
+    live_shadowing : bool
+        Shadow the live map's free sweeps behind the reflectors known so far (default
+        False: the live map is then the batch cone map without shadowing, and an update
+        costs a fifth; the final map is the batch map either way).
     """
 
     reach: float = 2.0
@@ -77,6 +90,8 @@ class SessionParams:
     model: str | None = None
     safety_margin: float = 0.02
     live_no_echo_range: float | None = 0.25
+    blind_range: float | None = 0.15
+    live_shadowing: bool = False
 
 
 @dataclass
@@ -137,6 +152,7 @@ class Session:
         self.mapper = OnlineMapper(
             p, grid, self.sensor.header, live_grid=live,
             live_no_echo_range=self.params.live_no_echo_range,
+            vouch_beyond=self.params.blind_range, live_shadowing=self.params.live_shadowing,
         )  # fmt: skip
         from eval.map_scores import Grid, polygon_mask
 

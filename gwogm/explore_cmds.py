@@ -31,10 +31,11 @@ def _explore(args: argparse.Namespace) -> int:
         plan_resolution=args.plan_resolution,
         clearance=args.clearance,
         model=args.model,
+        blind_range=args.blind_range,
     )
     params = ExploreParams(
         planner=args.planner, budget=args.budget, step=args.step, min_gain=args.min_gain,
-        session=session,
+        session=session, standoff=args.standoff, wall_ends=not args.no_wall_ends,
     )  # fmt: skip
 
     def progress(n: int, coverage: float) -> None:
@@ -125,6 +126,25 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         metavar="M",
         help="footprint radius (default the farthest sensor + 1 cm)",
+    )
+    p.add_argument(
+        "--blind-range",
+        type=options.positive_float,
+        default=0.15,
+        metavar="M",
+        help="range within which the sensor does not hear an edge (default 0.15 m)",
+    )
+    p.add_argument(
+        "--standoff",
+        type=options.positive_float,
+        default=None,
+        metavar="M",
+        help="distance kept from every edge heard (default the blind range)",
+    )
+    p.add_argument(
+        "--no-wall-ends",
+        action="store_true",
+        help="stop when no frontier is worth a move, without viewing the walls' open ends",
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress line")
     options.add_model_option(p)

@@ -38,3 +38,18 @@ def small(extra: dict[str, Any] | None = None) -> Scenario:
 def pocket() -> Scenario:
     """The pocket plate (:data:`POCKET_OUTLINE`)."""
     return small({"plate.outline": POCKET_OUTLINE, "robot.path": [[0.15, 0.15], [0.2, 0.15]]})
+
+
+#: A plate 0.9 x 0.6 m crossed by a butt weld at x = 0.45 m (the paper lab plate's weld:
+#: 20 mm wide, 2 mm cap, 1 mm root): the robot must drive over the weld, which echoes,
+#: and never touch an edge.
+WELDED_OUTLINE = [[0.0, 0.0], [0.9, 0.0], [0.9, 0.6], [0.0, 0.6]]
+WELD_X = 0.45
+
+
+def welded() -> Scenario:
+    """The welded plate (:data:`WELDED_OUTLINE`), starting 0.2 m from two edges."""
+    weld = {"path": [[WELD_X, 0.0], [WELD_X, 0.6]], "width": 0.020, "cap_height": 0.002,
+            "root_height": 0.001}  # fmt: skip
+    return small({"plate.outline": WELDED_OUTLINE, "weld": [weld],
+                  "robot.path": [[0.2, 0.2], [0.25, 0.2]]})  # fmt: skip

@@ -3,7 +3,10 @@
 Outside truth: the plate's geometry (tests/explore/explore_cases.py): the neck to the
 pocket is 6 cm wide, narrower than the footprint, so every path into it is blocked; the
 true poses must stay on the plate (no crash) and the run must end by itself with
-frontier left in the pocket, reported as not reachable."""
+frontier left at the neck or in the pocket (above the main plate's top edge, y >= 0.35
+m, between the pocket's sides), reported as not reachable. The beams that look through
+the neck are wider than it: the edges beside it echo first, so the pocket itself stays
+unknown and its frontier is the neck's."""
 
 from __future__ import annotations
 
@@ -30,9 +33,9 @@ def test_planner_stops_and_reports_the_pocket(tmp_path: Path) -> None:
     plate = scenarios.plate_polygon(s.plate)
     true = run.session.true_poses
     assert shapely.contains_xy(plate, true[:, 0], true[:, 1]).all()
-    x0, y0, x1, y1 = POCKET
+    x0, _, x1, y1 = POCKET
     in_pocket = [
-        f for f in run.frontiers if x0 <= f.x <= x1 and y0 <= f.y <= y1 and not f.reachable
+        f for f in run.frontiers if x0 <= f.x <= x1 and 0.35 <= f.y <= y1 and not f.reachable
     ]
     assert in_pocket, run.frontiers
     # the robot never entered the pocket
