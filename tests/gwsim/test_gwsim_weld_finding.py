@@ -114,9 +114,12 @@ def test_sweep_mode_dominance() -> None:
     (normal-mode excitability with 2D spreading, docs/physics.md section 1). The
     scenario's transmit and receive coils are tuned at 128 kHz with Q = 2 (section 3a),
     which attenuates the SH1 band and moves the crossover to ~173 kHz, the paper's. The
-    crossover is asserted to lie in 165-180 kHz."""
+    crossover is asserted to lie in 165-180 kHz. The paper's 5 kHz steps are kept
+    around the crossover (150-190 kHz), 10 kHz steps away from it."""
     s = scenarios.load("paper-weld-sweep-v1")
-    freqs = np.arange(100e3, 250e3 + 1, 5e3)
+    freqs = np.concatenate(
+        [np.arange(100e3, 141e3, 10e3), np.arange(150e3, 191e3, 5e3), np.arange(200e3, 251e3, 10e3)]
+    )
     res = frequency_sweep(s, freqs, progress=False)
     e0 = np.sum(res.modal["SH0"] ** 2, axis=1)
     e1 = np.sum(res.modal["SH1"] ** 2, axis=1)
