@@ -19,10 +19,11 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 __all__ = [
     "ChildRun",
+    "alternate",
     "machine",
     "paired",
     "run_child",
@@ -30,6 +31,9 @@ __all__ = [
 ]
 
 ROOT = Path(__file__).resolve().parent.parent
+
+A = TypeVar("A")
+B = TypeVar("B")
 
 
 def timed(fn: Callable[[], Any]) -> float:
@@ -39,23 +43,31 @@ def timed(fn: Callable[[], Any]) -> float:
     return time.perf_counter() - t
 
 
+def alternate(
+    a: Callable[[], A], b: Callable[[], B], *, repeats: int, warmup: int = 1
+) -> tuple[list[A], list[B]]:
+    """What ``a`` and ``b`` return over ``repeats`` calls each, alternating which runs
+    first (A B, B A, ...), after ``warmup`` calls of each whose results are dropped."""
+    for _ in range(warmup):
+        a()
+        b()
+    ra: list[A] = []
+    rb: list[B] = []
+    for i in range(repeats):
+        if i % 2 == 0:
+            ra.append(a())
+            rb.append(b())
+        else:
+            rb.append(b())
+            ra.append(a())
+    return ra, rb
+
+
 def paired(
     a: Callable[[], Any], b: Callable[[], Any], *, repeats: int, warmup: int = 1
 ) -> tuple[list[float], list[float]]:
     """Times of ``a`` and ``b`` (s), alternating which runs first, after ``warmup`` calls."""
-    for _ in range(warmup):
-        a()
-        b()
-    ta: list[float] = []
-    tb: list[float] = []
-    for i in range(repeats):
-        if i % 2 == 0:
-            ta.append(timed(a))
-            tb.append(timed(b))
-        else:
-            tb.append(timed(b))
-            ta.append(timed(a))
-    return ta, tb
+    return alternate(lambda: timed(a), lambda: timed(b), repeats=repeats, warmup=warmup)
 
 
 def median_ratio(ta: Sequence[float], tb: Sequence[float]) -> float:
@@ -173,6 +185,13 @@ def run_child(cmd: Sequence[str], *, cwd: str | os.PathLike[str] | None = None) 
         returncode=int(u["rc"]),
         stderr=str(u["stderr"]),
     )
+
+
+def checked(r: ChildRun, what: str) -> ChildRun:
+    """``r``, or RuntimeError naming ``what`` and the tail of its stderr if it failed."""
+    if r.returncode != 0:
+        raise RuntimeError(f"{what} failed ({r.returncode}): {r.stderr[-500:]}")
+    return r
 
 
 def gwogm() -> str:

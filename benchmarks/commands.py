@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from ._data import scratch
-from ._util import ChildRun, gwogm, median_ratio, run_child
+from ._util import ChildRun, alternate, checked, gwogm, median_ratio, run_child
 
 __all__ = ["run", "sensor_positions"]
 
@@ -68,12 +68,6 @@ def sensor_positions(scenario_id: str, path: Path) -> int:
     return len(gen)
 
 
-def _check(r: ChildRun, what: str) -> ChildRun:
-    if r.returncode != 0:
-        raise RuntimeError(f"{what} failed ({r.returncode}): {r.stderr[-500:]}")
-    return r
-
-
 def _pair(
     a: Sequence[str], b: Sequence[str], repeats: int, clean: Sequence[Path] = ()
 ) -> tuple[list[ChildRun], list[ChildRun]]:
@@ -82,20 +76,9 @@ def _pair(
     def one(cmd: Sequence[str]) -> ChildRun:
         for p in clean:
             p.unlink(missing_ok=True)
-        return _check(run_child(cmd), " ".join(cmd[:3]))
+        return checked(run_child(cmd), " ".join(cmd[:3]))
 
-    one(a)
-    one(b)
-    ra: list[ChildRun] = []
-    rb: list[ChildRun] = []
-    for i in range(repeats):
-        if i % 2 == 0:
-            ra.append(one(a))
-            rb.append(one(b))
-        else:
-            rb.append(one(b))
-            ra.append(one(a))
-    return ra, rb
+    return alternate(lambda: one(a), lambda: one(b), repeats=repeats)
 
 
 def _summary(runs: Sequence[ChildRun], key: str) -> dict[str, Any]:
@@ -160,13 +143,13 @@ def _cold_start() -> dict[str, Any]:
         env_before = os.environ.get("NUMBA_CACHE_DIR")
         os.environ["NUMBA_CACHE_DIR"] = str(cache)
         try:
-            warm = _check(run_child([sys.executable, "-m", "eval.warmup"]), "eval.warmup")
-            first = _check(
+            warm = checked(run_child([sys.executable, "-m", "eval.warmup"]), "eval.warmup")
+            first = checked(
                 run_child([gwogm(), "run", COLD_SCENARIO, "-o", f"{tmp}/a", "--quiet"]),
                 "gwogm run",
             )
             shutil.rmtree(cache)
-            cold = _check(
+            cold = checked(
                 run_child([gwogm(), "run", COLD_SCENARIO, "-o", f"{tmp}/b", "--quiet"]),
                 "gwogm run",
             )

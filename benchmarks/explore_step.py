@@ -1,38 +1,91 @@
-"""Time of one exploration step (sense + update + plan) on the FEA plate at 1 mm.
+"""One exploration step (sense + update + plan) on the FEA plate at 1 mm, against the
+batch simulator's time per pose (section ``explore`` of ``benchmarks.run``).
 
-    .venv/bin/python -m benchmarks.explore_step [--budget N] [--planner P]
+    .venv/bin/python -m benchmarks.run explore
+    .venv/bin/python -m benchmarks.explore_step [--budget N] [--planner P] [--repeats R]
 
-Runs ``gwogm explore paper-fea-plate-v1`` as a whole process into a temporary folder
-and prints the medians of its ``explore.json`` (``ms_per_step``: sense, update, plan,
-total) and the wall time. Not part of ``make test``.
+Whole processes, alternating: ``gwogm explore paper-fea-plate-v1 --budget N`` (its
+``explore.json`` gives the medians of each step's sense, update and plan times) and its
+peer ``gwogm simulate paper-fea-plate-v1 --workers 1``, whose wall time over its poses is
+what a pose costs in a batch run, start-up included. Medians over the repeats. Not part
+of ``make test``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import subprocess
-import sys
-import tempfile
-import time
-from pathlib import Path
+import statistics
+from typing import Any
+
+from ._data import scratch
+from ._util import checked, gwogm, run_child
+
+SCENARIO = "paper-fea-plate-v1"
+BUDGET = 400
+REPEATS = 3
+
+
+def run(
+    *, quick: bool = False, budget: int = BUDGET, planner: str = "frontier",
+    repeats: int | None = None,
+) -> dict[str, Any]:  # fmt: skip
+    import scenarios
+
+    n = 1 if quick else (REPEATS if repeats is None else repeats)
+    tmp = scratch() / "explore"
+    tmp.mkdir(parents=True, exist_ok=True)
+    poses = len(scenarios.robot_poses(scenarios.load(SCENARIO).robot))
+    explore = [gwogm(), "explore", SCENARIO, "-o", str(tmp / "run"), "--budget", str(budget),
+               "--planner", planner, "--quiet"]  # fmt: skip
+    data = tmp / "batch.h5"
+    simulate = [gwogm(), "simulate", SCENARIO, "-o", str(data), "--workers", "1", "--quiet"]
+    steps: list[dict[str, float]] = []
+    walls: list[float] = []
+    batch: list[float] = []
+    for i in range(n + 1):  # the first pair warms the numba cache, untimed
+        order = (explore, simulate) if i % 2 == 0 else (simulate, explore)
+        for cmd in order:
+            data.unlink(missing_ok=True)
+            r = checked(run_child(cmd), " ".join(cmd[1:3]))
+            if i == 0:
+                continue
+            if cmd is explore:
+                summary = json.loads((tmp / "run" / "explore.json").read_text("utf-8"))
+                steps.append(summary["ms_per_step"])
+                walls.append(r.wall_s / summary["poses"])
+            else:
+                batch.append(r.wall_s / poses)
+    med = lambda k: statistics.median(s[k] for s in steps)  # noqa: E731
+    row: dict[str, Any] = {
+        "command": f"gwogm explore {SCENARIO} -o DIR --budget {budget} --planner {planner}",
+        "peer": f"gwogm simulate {SCENARIO} -o DATA.h5 --workers 1 ({poses} poses)",
+        "step_ms": med("total"),
+        "sense_ms": med("sense"),
+        "update_ms": med("update"),
+        "plan_ms": med("plan"),
+        "explore_wall_ms_per_pose": 1e3 * statistics.median(walls),
+        "batch_ms_per_pose": 1e3 * statistics.median(batch),
+        "repeats": n,
+    }
+    row["sense_over_batch"] = row["sense_ms"] / row["batch_ms_per_pose"]
+    print(
+        f"  explore: step {row['step_ms']:.0f} ms (sense {row['sense_ms']:.0f} + update "
+        f"{row['update_ms']:.0f} + plan {row['plan_ms']:.0f}); batch simulate "
+        f"{row['batch_ms_per_pose']:.0f} ms per pose",
+        flush=True,
+    )
+    return row
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--budget", type=int, default=40)
+    ap.add_argument("--budget", type=int, default=BUDGET)
     ap.add_argument("--planner", default="frontier")
+    ap.add_argument("--repeats", type=int, default=REPEATS)
     args = ap.parse_args(argv)
-    with tempfile.TemporaryDirectory() as d:
-        out = Path(d) / "run"
-        cmd = [sys.executable, "-m", "gwogm", "explore", "paper-fea-plate-v1", "-o", str(out),
-               "--budget", str(args.budget), "--planner", args.planner, "-q"]  # fmt: skip
-        t0 = time.perf_counter()
-        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
-        wall = time.perf_counter() - t0
-        summary = json.loads((out / "explore.json").read_text(encoding="utf-8"))
-    ms = summary["ms_per_step"]
-    print(json.dumps({"poses": summary["poses"], "wall_s": wall, "ms_per_step": ms}))
+    row = run(budget=args.budget, planner=args.planner, repeats=args.repeats)
+    print(json.dumps(row, indent=1))
     return 0
 
 

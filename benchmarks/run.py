@@ -15,6 +15,7 @@ end_to_end end_to_end               ``gwogm run paper-fea-plate-v1`` wall time a
 memory     memory                   ``gwogm simulate`` of 10 000 poses: peak RSS
 dask       dask                     a study grid on 2 vs 1 dask workers
 commands   commands                 whole commands against their peers, cold start
+explore    explore                  one exploration step against batch simulation per pose
 ========== ======================== =====================================================
 
 Not part of ``make test``: nothing here is collected by pytest.
@@ -67,6 +68,12 @@ def _commands(quick: bool) -> Any:
     return commands.run(quick=quick)
 
 
+def _explore(quick: bool) -> Any:
+    from . import explore_step
+
+    return explore_step.run(quick=quick)
+
+
 def _dask(quick: bool) -> Any:
     from . import dask_speedup
 
@@ -81,6 +88,7 @@ SECTIONS: dict[str, tuple[str, Callable[[bool], Any]]] = {
     "memory": ("memory", _memory),
     "dask": ("dask", _dask),
     "commands": ("commands", _commands),
+    "explore": ("explore", _explore),
 }
 
 #: (key, field, comparison, target); a dotted field reaches into nested figures. The
@@ -102,6 +110,7 @@ TARGETS: list[tuple[str, str, str, float]] = [
     ("memory", "peak_rss_mb", "<=", 1024.0),
     ("memory", "map_over_ascan_bytes", "<=", 2.0),
     ("dask", "speedup", ">=", 1.8),
+    ("explore", "step_ms", "<=", 50.0),
 ]
 
 
