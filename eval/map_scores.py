@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ogm.errors import MappingInputError
-from ogm.grid import occupancy_masks
+from ogm.grid import cell_box, occupancy_masks
 
 from .defaults import DEFAULTS
 from .errors import EvalInputError
@@ -152,16 +152,6 @@ def polygon_mask(polygon: Any, grid: Grid) -> NDArray[np.bool_]:
     return mask
 
 
-def _box(
-    rows: NDArray[np.intp], cols: NDArray[np.intp], grow: int, shape: tuple[int, int]
-) -> tuple[slice, slice]:
-    """The box of the cells ``(rows, cols)`` (not empty) grown by ``grow`` cells, within
-    a grid of ``shape``."""
-    ny, nx = shape
-    return (slice(max(0, int(rows.min()) - grow), min(ny, int(rows.max()) + grow + 1)),
-            slice(max(0, int(cols.min()) - grow), min(nx, int(cols.max()) + grow + 1)))  # fmt: skip
-
-
 def _distance_at(
     mask: NDArray[np.bool_], rows: NDArray[np.intp], cols: NDArray[np.intp], resolution: float
 ) -> NDArray[np.float64]:
@@ -176,7 +166,7 @@ def _distance_at(
     ty, tx = np.nonzero(mask)
     if not len(rows) or not ty.size:
         return out
-    box = _box(np.concatenate([ty, rows]), np.concatenate([tx, cols]), 0, mask.shape)
+    box = cell_box(np.concatenate([ty, rows]), np.concatenate([tx, cols]), 0, mask.shape)
     d = np.asarray(distance_transform_edt(~mask[box]), dtype=float)
     return d[rows - box[0].start, cols - box[1].start] * resolution
 
@@ -191,7 +181,7 @@ def _within(mask: NDArray[np.bool_], distance: float, resolution: float) -> NDAr
     rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
     if not rows.size:
         return near
-    box = _box(rows, cols, int(np.ceil(distance / resolution)) + 1, mask.shape)
+    box = cell_box(rows, cols, int(np.ceil(distance / resolution)) + 1, mask.shape)
     near[box] = np.asarray(distance_transform_edt(~mask[box]), dtype=float) * resolution <= distance
     return near
 

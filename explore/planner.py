@@ -49,7 +49,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
-from ogm.grid import GridSpec, occupancy_masks
+from ogm.grid import GridSpec, cell_box, occupancy_masks
 
 from ._plan_kernel import beam_gain, path_costs
 
@@ -308,11 +308,7 @@ class Planner:
             # for the cells of the box (a nearer cell of the other kind lies inside it)
             cols = np.flatnonzero(core.any(axis=0))
             reach = max(P.clearance, P.keep_from_unknown, P.vouched_radius or 0.0)
-            grow = int(math.ceil(reach / res)) + 2
-            ny, nx = occ.shape
-            r0, r1 = max(0, int(rows[0]) - grow), min(ny, int(rows[-1]) + grow + 1)
-            c0, c1 = max(0, int(cols[0]) - grow), min(nx, int(cols[-1]) + grow + 1)
-            box = (slice(r0, r1), slice(c0, c1))
+            box = cell_box(rows, cols, int(math.ceil(reach / res)) + 2, occ.shape)
             o, k, u = occ[box], known[box], unknown[box]
             d_occ = _distance(o, res)
             self._d_occ[box] = d_occ

@@ -26,6 +26,7 @@ __all__ = [
     "FREE_P",
     "OCCUPIED_P",
     "GridSpec",
+    "cell_box",
     "classify",
     "log_odds_of",
     "occupancy_masks",
@@ -116,6 +117,22 @@ class GridSpec:
     def zeros(self, fill: float = 0.0) -> np.ndarray:
         """A (ny, nx) float32 array filled with ``fill``."""
         return np.full(self.shape, fill, dtype=np.float32)
+
+
+def cell_box(
+    rows: NDArray[np.intp], cols: NDArray[np.intp], grow: int, shape: tuple[int, int]
+) -> tuple[slice, slice]:
+    """The box (row slice, column slice) of the cells ``(rows, cols)`` (not empty)
+    grown by ``grow`` cells on every side, clipped to a grid of ``shape``: where a
+    distance transform need be computed to be exact for every cell within ``grow``
+    cells of them.
+
+    >>> cell_box(np.array([3, 5]), np.array([0, 9]), 2, (10, 10))
+    (slice(1, 8, None), slice(0, 10, None))
+    """
+    ny, nx = shape
+    return (slice(max(0, int(rows.min()) - grow), min(ny, int(rows.max()) + grow + 1)),
+            slice(max(0, int(cols.min()) - grow), min(nx, int(cols.max()) + grow + 1)))  # fmt: skip
 
 
 def update_log_odds(
