@@ -22,7 +22,7 @@ is (a wheel slip), against their expectation for normal residuals, ``beta`` per 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -92,22 +92,33 @@ def _offsets(dims: Mapping[int, int]) -> tuple[dict[int, int], int]:
     return offset, n
 
 
+def _blocks(
+    lin: Any, dims: Mapping[int, int]
+) -> Iterator[tuple[NDArray[np.float64], NDArray[np.float64], Any]]:
+    """Each factor of the linearised graph ``lin``, in order: its whitened Jacobian
+    ``A``, right-hand side ``b`` and the index (``np.ix_``) of its block in the dense
+    information matrix whose columns are the keys' tangent coordinates in the order of
+    ``dims``."""
+    offset, _ = _offsets(dims)
+    for i in range(lin.size()):
+        f = lin.at(i)
+        a, b = f.jacobian()
+        cols = np.concatenate(
+            [np.arange(offset[int(k)], offset[int(k)] + dims[int(k)]) for k in f.keys()]
+        )
+        yield np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64), np.ix_(cols, cols)
+
+
 def information(
     graph: Any, values: Any, dims: Mapping[int, int]
 ) -> tuple[NDArray[np.float64], dict[int, int]]:
     """The dense information matrix ``A^T A`` of ``graph`` linearised at ``values``
     (each key's tangent coordinates, in the order of ``dims``; robust weights
     included) and each key's first column."""
-    lin = graph.linearize(values)
     offset, n = _offsets(dims)
     info = np.zeros((n, n))
-    for i in range(lin.size()):
-        f = lin.at(i)
-        a = np.asarray(f.jacobian()[0], dtype=np.float64)
-        cols = np.concatenate(
-            [np.arange(offset[int(k)], offset[int(k)] + dims[int(k)]) for k in f.keys()]
-        )
-        info[np.ix_(cols, cols)] += a.T @ a
+    for a, _, ix in _blocks(graph.linearize(values), dims):
+        info[ix] += a.T @ a
     return info, offset
 
 
@@ -132,21 +143,13 @@ def variance_components(
     lin = graph.linearize(values)
     if lin.size() != len(row_groups):
         raise ValueError(f"{lin.size()} factors but {len(row_groups)} row groups")
-    offset, n = _offsets(dims)
+    _, n = _offsets(dims)
     info = np.zeros((n, n))
     part: dict[str, NDArray[np.float64]] = {}
     squares: dict[str, float] = {}
     rows: dict[str, int] = {}
     betas: dict[str, list[float]] = {}
-    for i in range(lin.size()):
-        f = lin.at(i)
-        a, b = f.jacobian()
-        a = np.asarray(a, dtype=np.float64)
-        b = np.asarray(b, dtype=np.float64)
-        cols = np.concatenate(
-            [np.arange(offset[int(k)], offset[int(k)] + dims[int(k)]) for k in f.keys()]
-        )
-        ix = np.ix_(cols, cols)
+    for i, (a, b, ix) in enumerate(_blocks(lin, dims)):
         info[ix] += a.T @ a
         groups = row_groups[i]
         if groups is None:
