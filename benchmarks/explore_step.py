@@ -19,7 +19,7 @@ import statistics
 from typing import Any
 
 from ._data import scratch
-from ._util import checked, gwogm, run_child
+from ._util import alternate, checked, gwogm, run_child
 
 SCENARIO = "paper-fea-plate-v1"
 BUDGET = 400
@@ -40,22 +40,20 @@ def run(
                "--planner", planner, "--quiet"]  # fmt: skip
     data = tmp / "batch.h5"
     simulate = [gwogm(), "simulate", SCENARIO, "-o", str(data), "--workers", "1", "--quiet"]
-    steps: list[dict[str, float]] = []
-    walls: list[float] = []
-    batch: list[float] = []
-    for i in range(n + 1):  # the first pair warms the numba cache, untimed
-        order = (explore, simulate) if i % 2 == 0 else (simulate, explore)
-        for cmd in order:
-            data.unlink(missing_ok=True)
-            r = checked(run_child(cmd), " ".join(cmd[1:3]))
-            if i == 0:
-                continue
-            if cmd is explore:
-                summary = json.loads((tmp / "run" / "explore.json").read_text("utf-8"))
-                steps.append(summary["ms_per_step"])
-                walls.append(r.wall_s / summary["poses"])
-            else:
-                batch.append(r.wall_s / poses)
+
+    def explore_once() -> tuple[dict[str, float], float]:
+        r = checked(run_child(explore), "gwogm explore")
+        summary = json.loads((tmp / "run" / "explore.json").read_text("utf-8"))
+        return summary["ms_per_step"], r.wall_s / summary["poses"]
+
+    def simulate_once() -> float:
+        data.unlink(missing_ok=True)
+        return checked(run_child(simulate), "gwogm simulate").wall_s / poses
+
+    # the warm-up pair fills the numba cache, untimed
+    explored, batch = alternate(explore_once, simulate_once, repeats=n)
+    steps = [e[0] for e in explored]
+    walls = [e[1] for e in explored]
     med = lambda k: statistics.median(s[k] for s in steps)  # noqa: E731
     row: dict[str, Any] = {
         "command": f"gwogm explore {SCENARIO} -o DIR --budget {budget} --planner {planner}",
