@@ -81,7 +81,7 @@ class SlamParams:
         association. Three groups: the odometry's translation rows, its heading rows
         (``odometry_components="separate"``; or both as one group with their ratio
         kept, ``"joint"``) and the ranges (``estimate_range_sigma``). ``"fixed"``: the
-        values above are used as they are (the estimator of the first release).
+        values above are used as they are, not estimated.
     odometry_components : str
         ``"separate"`` (default) or ``"joint"``, see ``noise``.
     estimate_range_sigma : bool

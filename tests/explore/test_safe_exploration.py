@@ -3,10 +3,10 @@
 Outside truth: the plate's geometry (tests/explore/explore_cases.py, ``welded``): a
 0.9 x 0.6 m plate crossed by a weld at x = 0.45 m. The crash rule is the session's (the
 true position nearer an edge than the footprint); the weld is a real feature of the
-plate that a crawler drives over, so the right half is reachable only across it. The
-planner of the previous release crashed on this plate for seeds 0, 1 and 2 (the robot
-drove into the blind zone of the bottom edge, where the edge's echo is lost, past the end
-of the part of the edge it had heard)."""
+plate that a crawler drives over, so the right half is reachable only across it. A
+planner without the blind-range rules (standoff, vouched cells) crashes here on seeds 0,
+1 and 2: the robot drives into the blind zone of the bottom edge, where the edge's echo
+is lost, past the end of the part of the edge it had heard."""
 
 from __future__ import annotations
 

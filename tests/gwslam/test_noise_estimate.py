@@ -102,7 +102,7 @@ def test_zero_odometry_noise_goes_to_the_floors() -> None:
 
 
 def test_fixed_noise_is_used_as_given(biased_loop: Path) -> None:
-    """``noise="fixed"`` (the first release's estimator) keeps the levels given; the
+    """``noise="fixed"`` keeps the levels given; the
     default estimates them (the noise-free loop's odometry is exact, so its walks fall
     well below the defaults)."""
     ds = ogm.read_dataset(biased_loop)
