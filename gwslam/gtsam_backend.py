@@ -23,7 +23,6 @@ gtsam is imported here, and this module is imported only when the back end runs.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -33,7 +32,8 @@ from .errors import BackendUnavailableError
 from .model import SensorGeometry, predict_range, range_jacobians
 from .odometry import corrected_motion, relative_motions, step_covariances
 from .params import SlamParams
-from .variance import VarianceComponents, variance_components
+from .problem import Observations, Solution
+from .variance import variance_components
 
 __all__ = ["Solution", "Observations", "solve"]
 
@@ -42,49 +42,6 @@ try:
     import gtsam
 except ImportError:  # pragma: no cover - exercised only without the extra
     gtsam = None
-
-
-@dataclass(frozen=True)
-class Observations:
-    """Range observations of walls, one row per echo.
-
-    Attributes
-    ----------
-    pose, arrangement, wall : (n,) int, indices
-    direction : (n,) int, +1 forward, -1 backward
-    range : (n,) float, m
-    """
-
-    pose: NDArray[np.intp]
-    arrangement: NDArray[np.intp]
-    direction: NDArray[np.int64]
-    range: NDArray[np.float64]
-    wall: NDArray[np.intp]
-
-    def __len__(self) -> int:
-        return int(self.range.size)
-
-
-@dataclass(frozen=True)
-class Solution:
-    """Estimated poses ((P, 3) m, m, rad), walls ((W, 2) rad, m), the odometry's bias
-    ((2,): heading rate rad/m, scale; :func:`gwslam.odometry.corrected_motion`), and,
-    when asked for, each pose's marginal std in the world frame ((P, 3): x m, y m,
-    heading rad) and the 2 x 2 world-frame position covariance ((P, 2, 2) m^2)."""
-
-    poses: NDArray[np.float64]
-    lines: NDArray[np.float64]
-    bias: NDArray[np.float64]
-    pose_sigma: NDArray[np.float64] | None
-    position_cov: NDArray[np.float64] | None
-    iterations: int
-    error: float
-    components: VarianceComponents | None = None
-    #: the factor graph, its solution and each key's tangent dimension (for
-    #: :func:`gwslam.variance.information` and studies of the solution)
-    graph: Any = None
-    values: Any = None
-    dims: dict[int, int] | None = None
 
 
 def _need_gtsam() -> Any:

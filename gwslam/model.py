@@ -16,7 +16,8 @@ this is also how the heading enters the ranges.
 Pose increments follow gtsam's ``Pose2`` retraction to first order: a body-frame
 translation ``R(h) (dx, dy)`` and a heading change ``dh``.
 
-Everything is NumPy; the back ends wrap these functions in their own factors.
+Everything is NumPy; the back ends wrap these functions in their own factors
+(gtsam) or evaluate them for every particle at once (:func:`range_jacobians_many`).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from ogm.dataset import Dataset
 
 from .errors import SlamInputError
 
-__all__ = ["SensorGeometry", "predict_range", "range_jacobians"]
+__all__ = ["SensorGeometry", "predict_range", "range_jacobians", "range_jacobians_many"]
 
 
 @dataclass(frozen=True)
@@ -152,4 +153,46 @@ def range_jacobians(
     dphx, dphy = 2.0 * off * px - 2.0 * npg * nx, 2.0 * off * py - 2.0 * npg * ny
     h_pose = np.array([[wx * ch + wy * sh, -wx * sh + wy * ch, ax * dpx + ay * dpy]])
     h_line = np.array([[ax * dphx + ay * dphy, 2.0 * nu]])
+    return z, h_pose, h_line
+
+
+def range_jacobians_many(
+    poses: NDArray[np.float64], lines: NDArray[np.float64], geo: SensorGeometry,
+    arrangement: int, direction: int,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:  # fmt: skip
+    """:func:`range_jacobians` for N pose-and-wall pairs at once (one echo, every
+    particle of the particle filter): ``poses`` (N, 3) and ``lines`` (N, 2) give the
+    predicted ranges (N,) m, nan where ``L < |y_r|``, their derivatives (N, 3) with
+    respect to the pose in the *world* frame ``(x, y, h)``, and (N, 2) with respect to
+    ``(phi, rho)``. The formulas are :func:`range_jacobians`' (tested equal), with the
+    world-frame translation derivative ``-2 (dz/du . n) n`` not turned into the body
+    frame."""
+    q = np.asarray(poses, dtype=np.float64)
+    ln = np.asarray(lines, dtype=np.float64)
+    psi = q[:, 2] + float(geo.arrangement[arrangement])
+    c, sn = np.cos(psi), np.sin(psi)
+    gx0, gy0 = float(geo.generator[0]), float(geo.generator[1])
+    orx = geo.first[0 if direction > 0 else 1]
+    rx0, ry0 = float(orx[0]), float(orx[1])
+    xr, yr = rx0 - gx0, ry0 - gy0
+    gx, gy = q[:, 0] + c * gx0 - sn * gy0, q[:, 1] + sn * gx0 + c * gy0
+    rx, ry = q[:, 0] + c * rx0 - sn * ry0, q[:, 1] + sn * rx0 + c * ry0
+    nx, ny = np.cos(ln[:, 0]), np.sin(ln[:, 0])
+    off = ln[:, 1] - (nx * gx + ny * gy)
+    ux, uy = gx + 2.0 * off * nx - rx, gy + 2.0 * off * ny - ry
+    s = ux * ux + uy * uy - yr * yr
+    ok = s > 0
+    root = np.sqrt(np.where(ok, s, 1.0))
+    z = np.where(ok, 0.5 * (direction * xr + root), np.nan)
+    ax, ay = 0.5 * ux / root, 0.5 * uy / root
+    nu = ax * nx + ay * ny
+    dgx, dgy = -sn * gx0 - c * gy0, c * gx0 - sn * gy0
+    drx, dry = -sn * rx0 - c * ry0, c * rx0 - sn * ry0
+    ndg = nx * dgx + ny * dgy
+    dpx, dpy = dgx - 2.0 * ndg * nx - drx, dgy - 2.0 * ndg * ny - dry
+    px, py = -ny, nx
+    npg = px * gx + py * gy
+    dphx, dphy = 2.0 * off * px - 2.0 * npg * nx, 2.0 * off * py - 2.0 * npg * ny
+    h_pose = np.column_stack([-2.0 * nu * nx, -2.0 * nu * ny, ax * dpx + ay * dpy])
+    h_line = np.column_stack([ax * dphx + ay * dphy, 2.0 * nu])
     return z, h_pose, h_line

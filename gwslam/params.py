@@ -15,7 +15,7 @@ from .errors import SlamInputError
 __all__ = ["SlamParams", "BACKENDS", "NOISE"]
 
 #: The estimation back ends, by the name ``gwogm slam --backend`` takes.
-BACKENDS = ("gtsam",)
+BACKENDS = ("gtsam", "pf")
 #: How the noise levels are set (``SlamParams.noise``, ``gwogm slam --noise``).
 NOISE = ("estimated", "fixed")
 
@@ -101,6 +101,20 @@ class SlamParams:
     range_sigma_bounds : (float, float)
         m, floor and ceiling of the estimated ``range_sigma``. Default (2e-4, 0.02):
         a tenth of a wavelength's 1/100 up to a centimetre.
+    pf_particles : int
+        Particles of the ``pf`` back end (:mod:`gwslam.pf_backend`). Default 1000.
+    pf_slip_rate : float
+        Wheel slips per metre the ``pf`` back end's motion model allows for (a step of
+        length ``d`` slips with probability ``1 - exp(-pf_slip_rate d)``); the ``gtsam``
+        back end's Huber kernel does this job there. Default 1.0: a slip a metre, more
+        often than a crawler on clean steel slips (docs/errors.md), so that a slip is
+        never a surprise to the filter.
+    pf_slip_sigma : float
+        m, std of a slip's extra translation along the step in the ``pf`` motion model.
+        Default 0.02: slips of a centimetre or two (docs/errors.md).
+    pf_seed : int
+        Seed of the ``pf`` back end's random draws (same data and seed, same result).
+        Default 0.
     """
 
     odometry_translation: float = 0.002
@@ -124,6 +138,10 @@ class SlamParams:
     translation_bounds: tuple[float, float] = (1e-5, 0.05)
     heading_bounds_deg: tuple[float, float] = (0.01, 10.0)
     range_sigma_bounds: tuple[float, float] = (2e-4, 0.02)
+    pf_particles: int = 1000
+    pf_slip_rate: float = 1.0
+    pf_slip_sigma: float = 0.02
+    pf_seed: int = 0
 
     def __post_init__(self) -> None:
         for name in (
@@ -168,6 +186,18 @@ class SlamParams:
             raise SlamInputError("SLAM parameter 'noise_rounds' must be an int >= 0")
         if not (math.isfinite(self.noise_from_tolerance) and self.noise_from_tolerance > 0):
             raise SlamInputError("SLAM parameter 'noise_from_tolerance' must be > 0 (m)")
+        for name, low in (("pf_particles", 2), ("pf_seed", 0)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < low:
+                raise SlamInputError(f"SLAM parameter {name!r} = {v!r}: must be an int >= {low}")
+        for name in ("pf_slip_rate", "pf_slip_sigma"):
+            v = getattr(self, name)
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, int | float)
+                or not (math.isfinite(v) and v >= 0)
+            ):
+                raise SlamInputError(f"SLAM parameter {name!r} = {v!r}: must be a number >= 0")
         for name in ("translation_bounds", "heading_bounds_deg", "range_sigma_bounds"):
             lo_hi = getattr(self, name)
             if not (

@@ -8,8 +8,9 @@ believed poses, the outer loop alternates
    (:func:`ogm.wall_model.extract_walls`, with ``wall_tolerance`` from coarse to fine,
    ``SlamParams.tolerances``); each echo the mapper gives to a wall is a range
    observation of that wall, every other echo is left out;
-2. estimation: the back end (:func:`gwslam.gtsam_backend.solve`) moves poses and walls
-   to agree with the odometry and the ranges.
+2. estimation: the back end (:func:`gwslam.gtsam_backend.solve`, or the particle
+   filter :func:`gwslam.pf_backend.solve`) moves poses and walls to agree with the
+   odometry and the ranges.
 
 The map is then built by ogm from the corrected poses (:func:`slam_map`). Nothing here
 reads ``truth``: only the A-scans' echoes, the believed poses and the sensor geometry.
@@ -40,7 +41,7 @@ from .params import BACKENDS, SlamParams
 from .variance import VarianceComponents
 
 if TYPE_CHECKING:
-    from .gtsam_backend import Observations
+    from .problem import Observations
 
 __all__ = [
     "SlamResult", "slam", "slam_map", "reposition", "observations_of", "reestimated",
@@ -109,7 +110,7 @@ def reposition(table: EchoTable, ds: Dataset) -> EchoTable:
 def observations_of(found: WallSet, table: EchoTable) -> tuple[object, NDArray[np.float64]]:
     """The range observations of the walls found (an echo of a wall's ``support``
     observes that wall) and the walls' lines ``(phi, rho)``, (W, 2)."""
-    from .gtsam_backend import Observations
+    from .problem import Observations
 
     rows = [w.support for w in found.walls]
     wall = np.concatenate([np.full(r.size, j, dtype=np.intp) for j, r in enumerate(rows)]
@@ -228,9 +229,17 @@ def slam(
     """
     if backend not in BACKENDS:
         raise SlamInputError(f"unknown SLAM back end {backend!r}; known: {', '.join(BACKENDS)}")
-    from .gtsam_backend import solve
-
     sp = slam_params or SlamParams()
+    if backend == "pf" and sp.noise == "estimated":
+        raise SlamInputError(
+            "the pf back end takes the noise levels as given (noise='fixed', gwogm slam "
+            "--noise fixed): their estimate needs the gtsam back end's least-squares solution"
+        )
+    if backend == "pf":
+        from .pf_backend import solve
+    else:
+        from .gtsam_backend import solve
+
     p = (params or MappingParams.from_dataset(ds)).resolved(ds)
     believed = np.asarray(ds.pose, dtype=np.float64)
     if believed.shape[0] < 2:
@@ -266,8 +275,9 @@ def slam(
     assert sol is not None
     if estimating:
         sp = estimate_noise(believed, est, lines, obs, geo, sp)  # type: ignore[arg-type]
-    # the reported poses and marginals are those of one solve with the final noise
-    sol = solve(believed, est, lines, obs, geo, sp, marginals=True)  # type: ignore[arg-type]
+    if sol.pose_sigma is None:
+        # the reported poses and marginals are those of one solve with the final noise
+        sol = solve(believed, est, lines, obs, geo, sp, marginals=True)  # type: ignore[arg-type]
     est = sol.poses
     assert sol.pose_sigma is not None and sol.position_cov is not None
     return SlamResult(
