@@ -8,7 +8,8 @@ trajectory errors and the SLAM step's time::
 
     python -m eval.slam_study runs/v3-s*.h5 -o runs/slam-study
 
-(``--slam-param NAME=VALUE`` sets a :class:`gwslam.SlamParams` field) writes
+(``--slam-param NAME=VALUE`` sets a :class:`gwslam.SlamParams` field, ``--backend``
+the estimator, ``gtsam`` or ``pf``) writes
 ``study.json`` (one record per dataset), ``study.md`` (the table and the medians
 per scenario) and, per dataset, ``NAME-trajectories.png`` and ``NAME-error.png``.
 """
@@ -31,10 +32,12 @@ __all__ = ["study_one", "summarise", "main"]
 
 
 def study_one(
-    path: str | Path, plots: Path | None = None, slam_params: Any = None
-) -> dict[str, Any]:
+    path: str | Path, plots: Path | None = None, slam_params: Any = None,
+    backend: str = "gtsam",
+) -> dict[str, Any]:  # fmt: skip
     """The record of one dataset (module docstring); ``slam_params`` a
-    :class:`gwslam.SlamParams` (default its defaults)."""
+    :class:`gwslam.SlamParams` (default its defaults), ``backend`` one of
+    ``gwslam.BACKENDS``."""
     import gwslam
     import ogm
 
@@ -46,7 +49,7 @@ def study_one(
     p = ogm.MappingParams.from_dataset(ds, model="wall")
     odo_map = ogm.build_map(ds, p)
     t0 = time.perf_counter()
-    slam_map, res = gwslam.slam_map(ds, p, slam_params)
+    slam_map, res = gwslam.slam_map(ds, p, slam_params, backend=backend)
     seconds = time.perf_counter() - t0
     at_truth = dataclasses.replace(ds, pose=true)
     true_map = ogm.build_map(at_truth, p)
@@ -61,6 +64,7 @@ def study_one(
         "seed": ds.attrs.get("seed"),
         "path_m": float(travelled[-1]),
         "n_poses": int(len(ds.pose)),
+        "backend": backend,
         "slam_seconds": seconds,
         "f1": f1,
         "slam": trajectory_errors(true, res.poses),
@@ -159,6 +163,7 @@ def main(argv: list[str] | None = None) -> int:
         help="a gwslam.SlamParams field (a number, true/false or a word), e.g. "
         "odometry_heading_deg=0.1 or noise=fixed",
     )  # fmt: skip
+    ap.add_argument("--backend", choices=("gtsam", "pf"), default="gtsam")
     args = ap.parse_args(argv)
     import gwslam
 
@@ -168,7 +173,7 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     records = []
     for d in args.datasets:
-        records.append(study_one(d, None if args.no_plots else out, sp))
+        records.append(study_one(d, None if args.no_plots else out, sp, args.backend))
         print(f"{d}: done", flush=True)
     (out / "study.json").write_text(json.dumps(records, indent=1) + "\n", encoding="utf-8")
     table = summarise(records)

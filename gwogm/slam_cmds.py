@@ -27,10 +27,18 @@ def _slam(args: argparse.Namespace) -> int:
     import ogm
     from gwcore.resources import check_memory
     from gwslam import SlamParams, slam_map, write_tum
+    from gwslam.errors import SlamInputError
     from ogm.budget import map_memory
     from ogm.wall_files import write_walls_geojson
     from ogm.walls import Walls
 
+    noise = args.noise or ("fixed" if args.backend == "pf" else "estimated")
+    if args.backend != "pf" and (args.particles is not None or args.seed is not None):
+        raise SlamInputError("--particles and --seed are options of --backend pf")
+    if args.backend == "pf" and noise == "estimated":
+        raise SlamInputError(
+            "--noise estimated needs --backend gtsam (the pf back end takes the levels as given)"
+        )
     dataset = options.input_file(args.dataset, what="dataset")
     tum = args.tum if args.tum is not None else _tum_default(args.output)
     with OutputSet(inputs=[dataset]) as out:
@@ -51,7 +59,10 @@ def _slam(args: argparse.Namespace) -> int:
             if args.odometry_heading_deg is not None else defaults.odometry_heading_deg,
             odometry_scale=args.odometry_scale if args.odometry_scale is not None
             else defaults.odometry_scale,
-            noise=args.noise,
+            noise=noise,
+            pf_particles=args.particles if args.particles is not None
+            else defaults.pf_particles,
+            pf_seed=args.seed if args.seed is not None else defaults.pf_seed,
         )  # fmt: skip
         m, res = slam_map(ds, params, sp, backend=args.backend)
         ogm.write_map(m, staged_map)
@@ -72,7 +83,7 @@ def _slam(args: argparse.Namespace) -> int:
         f"{np.degrees(res.pose_sigma[:, 2].max()):.2f} deg; map {nw} walls; trajectory {tum}"
     )
     print(
-        f"noise ({sp.noise}): odometry {res.odometry_translation * 1e3:.2f} mm/sqrt(m), "
+        f"noise ({noise}): odometry {res.odometry_translation * 1e3:.2f} mm/sqrt(m), "
         f"{res.odometry_heading_deg:.3f} deg/sqrt(m); ranges {res.range_sigma * 1e3:.2f} mm"
     )
     return 0
@@ -80,7 +91,7 @@ def _slam(args: argparse.Namespace) -> int:
 
 #: ``gwslam.BACKENDS`` and ``gwslam.params.NOISE`` (tested equal), spelled here so that
 #: building the parser imports no mapping code.
-BACKENDS = ("gtsam",)
+BACKENDS = ("gtsam", "pf")
 NOISE = ("estimated", "fixed")
 
 
@@ -96,7 +107,19 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--tum", metavar="TRAJ.tum", help="corrected trajectory, TUM text (default MAP.tum)"
     )
-    p.add_argument("--backend", choices=BACKENDS, default="gtsam", help="estimator (default gtsam)")
+    p.add_argument(
+        "--backend", choices=BACKENDS, default="gtsam",
+        help="estimator: gtsam (default; factor graph, robust least squares) or pf "
+        "(particle filter, FastSLAM 2.0)",
+    )  # fmt: skip
+    p.add_argument(
+        "--particles", type=options.bounded_int(2, 10**6), metavar="N",
+        help="particles of --backend pf (default 1000)",
+    )  # fmt: skip
+    p.add_argument(
+        "--seed", type=options.bounded_int(0, 2**63 - 1), metavar="N",
+        help="seed of --backend pf's draws (default 0; same data and seed, same result)",
+    )  # fmt: skip
     p.add_argument(
         "--png", metavar="MAP.png", type=options.image_output, help="also write a picture"
     )
@@ -109,10 +132,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "of its estimate)",
     )  # fmt: skip
     p.add_argument(
-        "--noise", choices=NOISE, default="estimated",
-        help="estimated (default): the odometry's random walks and the range std are "
-        "estimated from the residuals (variance components), starting from the values "
-        "given; fixed: used as given",
+        "--noise", choices=NOISE, default=None,
+        help="estimated (default with gtsam): the odometry's random walks and the range "
+        "std are estimated from the residuals (variance components), starting from the "
+        "values given; fixed (default and only choice with pf): used as given",
     )  # fmt: skip
     p.add_argument(
         "--odometry-translation", type=options.float_in(0.0, 1.0), metavar="M",

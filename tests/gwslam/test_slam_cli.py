@@ -80,7 +80,10 @@ def test_truth_is_never_read_and_the_result_is_bit_identical(
 @pytest.mark.parametrize(
     ("extra", "needle"),
     [
-        (["--backend", "pf"], "invalid choice"),
+        (["--backend", "kalman"], "invalid choice"),
+        (["--backend", "pf", "--noise", "estimated"], "--noise estimated"),
+        (["--seed", "1"], "--backend pf"),
+        (["--backend", "pf", "--particles", "1"], "--particles"),
         (["--range-sigma", "-1"], "--range-sigma"),
         (["--odometry-heading-deg", "nan"], "--odometry-heading-deg"),
         (["--noise", "guessed"], "invalid choice"),
