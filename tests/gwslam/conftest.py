@@ -1,6 +1,6 @@
 """Shared data of the gwslam tests: a rectangle plate (tests/ogm/synth.py, closed-form
 A-scans, no gwsim) driven round a loop by a robot whose heading drifts at a known
-constant rate."""
+constant rate; a robot driving along one straight wall."""
 
 from __future__ import annotations
 
@@ -10,6 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gwslam import SlamParams
+from gwslam.model import SensorGeometry, predict_range
+from gwslam.problem import Observations
 from tests.ogm import synth
 
 #: deg per m: the odometry heading's constant bias of the rectangle test.
@@ -52,3 +55,43 @@ def biased_loop(tmp_path_factory: pytest.TempPathFactory) -> Path:
     true = biased_truth(believed, HEADING_RATE_DEG)
     path = tmp_path_factory.mktemp("slam") / "biased-loop.h5"
     return synth.write_dataset(path, believed, true_poses=true, with_truth=True)
+
+
+#: The single-wall drive: the 90 deg arrangement's backward beam hears the line y = 0
+#: (n = (0, -1), seen from y > 0) from N poses STEP apart at y = 0.4 m.
+WALL_GEO = SensorGeometry(
+    arrangement=np.array([math.pi / 2]),
+    generator=np.zeros(2),
+    first=np.array([[0.025, 0.04], [-0.025, 0.04]]),
+)
+WALL = np.array([-math.pi / 2, 0.0])
+WALL_STEP, WALL_POSES = 0.05, 21
+
+
+def along_one_wall_inputs() -> tuple:
+    """``(believed, initial, lines, obs, geo)`` for a back end's ``solve`` and the true
+    poses: the odometry over-reports the distance by 2 %, the ranges are the exact
+    forward model at the true poses (noise-free), the fitted line starts 3 mm off."""
+    n = WALL_POSES
+    x = np.arange(n) * WALL_STEP
+    believed = np.column_stack([x, np.full(n, 0.40), np.zeros(n)])
+    true = np.column_stack([x / 1.02, np.full(n, 0.40), np.zeros(n)])
+    z = np.array([predict_range(q, WALL, WALL_GEO, 0, -1) for q in true])
+    obs = Observations(
+        pose=np.arange(n), arrangement=np.zeros(n, dtype=np.intp),
+        direction=np.full(n, -1), range=z, wall=np.zeros(n, dtype=np.intp),
+    )  # fmt: skip
+    return (believed, believed, WALL[None, :] + [0.0, 0.003], obs, WALL_GEO), true
+
+
+def odometry_only_sigma(p: SlamParams) -> float:
+    """m, first-order odometry-only std of x at the last pose of the single-wall drive:
+    the start prior, N-1 steps of the translation random walk (``t^2 d + f^2`` each)
+    and the run's scale (prior std ``s``, times the distance ``D``):
+    ``sqrt(s0^2 + (N - 1)(t^2 d + f^2) + (s D)^2)``."""
+    n, d = WALL_POSES, WALL_STEP
+    return math.sqrt(
+        p.start_sigma**2
+        + (n - 1) * (p.odometry_translation**2 * d + p.odometry_floor**2)
+        + (p.odometry_scale * (n - 1) * d) ** 2
+    )

@@ -5,7 +5,7 @@ arrangement's backward beam, ranges from the exact forward model at the true pos
 noise-free). Its odometry over-reports the distance by 2 %, and the wall mapper's line
 starts 3 mm off. The estimator must find the wall's distance and leave
 the along-wall coordinate where the odometry put it, with the odometry's uncertainty:
-its gtsam marginal std must be the odometry-only value (closed form below), not a
+its gtsam marginal std must be the odometry-only value (closed form in conftest.py), not a
 number the wall pretends to know.
 """
 
@@ -19,39 +19,15 @@ import pytest
 pytest.importorskip("gtsam")
 
 from gwslam import SlamParams  # noqa: E402
-from gwslam.gtsam_backend import Observations, solve  # noqa: E402
-from gwslam.model import SensorGeometry, predict_range  # noqa: E402
+from gwslam.gtsam_backend import solve  # noqa: E402
+from tests.gwslam import conftest  # noqa: E402
 
-GEO = SensorGeometry(
-    arrangement=np.array([math.pi / 2]),
-    generator=np.zeros(2),
-    first=np.array([[0.025, 0.04], [-0.025, 0.04]]),
-)
-WALL = np.array([-math.pi / 2, 0.0])  # n = (0, -1): the line y = 0, seen from y > 0
-STEP, N = 0.05, 21
+WALL = conftest.WALL
 
 
 @pytest.fixture(scope="module")
 def along_one_wall() -> tuple:
-    return _solved()
-
-
-def _inputs() -> tuple:
-    x = np.arange(N) * STEP
-    believed = np.column_stack([x, np.full(N, 0.40), np.zeros(N)])
-    true = np.column_stack([x / 1.02, np.full(N, 0.40), np.zeros(N)])
-    z = np.array([predict_range(q, WALL, GEO, 0, -1) for q in true])
-    obs = Observations(
-        pose=np.arange(N), arrangement=np.zeros(N, dtype=np.intp),
-        direction=np.full(N, -1), range=z, wall=np.zeros(N, dtype=np.intp),
-    )  # fmt: skip
-    return believed, believed, WALL[None, :] + [0.0, 0.003], obs, GEO
-
-
-def _solved() -> tuple:
-    x = np.arange(N) * STEP
-    true = np.column_stack([x / 1.02, np.full(N, 0.40), np.zeros(N)])
-    inputs = _inputs()
+    inputs, true = conftest.along_one_wall_inputs()
     sol = solve(*inputs, SlamParams(), marginals=True)
     return sol, true, inputs[0]
 
@@ -74,18 +50,10 @@ def test_the_along_wall_coordinate_is_not_invented(along_one_wall: tuple) -> Non
 def test_the_marginal_covariance_says_the_along_wall_coordinate_is_unknown(
     along_one_wall: tuple,
 ) -> None:
-    """Odometry-only std of x at the last pose, first order: the start prior, N-1 steps
-    of the translation random walk (``t^2 d + f^2`` each) and the run's scale
-    (prior std ``s``, times the distance ``D``):
-    ``sqrt(s0^2 + (N - 1)(t^2 d + f^2) + (s D)^2)``."""
+    """Odometry-only std of x at the last pose, first order
+    (:func:`tests.gwslam.conftest.odometry_only_sigma`)."""
     sol, _, _ = along_one_wall
-    p = SlamParams()
-    d = STEP
-    closed = math.sqrt(
-        p.start_sigma**2
-        + (N - 1) * (p.odometry_translation**2 * d + p.odometry_floor**2)
-        + (p.odometry_scale * (N - 1) * d) ** 2
-    )
+    closed = conftest.odometry_only_sigma(SlamParams())
     sx, sy = sol.pose_sigma[-1, 0], sol.pose_sigma[-1, 1]
     assert sx == pytest.approx(closed, rel=0.05)
     assert sx > 0.015  # centimetres: unobservable from the wall
@@ -95,7 +63,7 @@ def test_the_marginal_covariance_says_the_along_wall_coordinate_is_unknown(
     # x stays unknown
     assert sy < 0.5 * sx
     tight = SlamParams(odometry_heading_deg=0.01, heading_rate_deg=0.01)
-    sol2 = solve(*_inputs(), tight, marginals=True)
+    sol2 = solve(*conftest.along_one_wall_inputs()[0], tight, marginals=True)
     # (one range per pose: about one range's std, 2 mm)
     assert sol2.pose_sigma[-1, 1] < 1.25 * tight.range_sigma < 0.015 < sol2.pose_sigma[-1, 0]
     # the covariance's long axis is the wall's direction

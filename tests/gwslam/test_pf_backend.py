@@ -20,8 +20,7 @@ from gwogm.cli import main
 from gwslam import SlamParams
 from gwslam.model import SensorGeometry, predict_range, range_jacobians, range_jacobians_many
 from gwslam.pf_backend import solve
-from gwslam.problem import Observations
-from tests.gwslam.conftest import HEADING_RATE_DEG
+from tests.gwslam.conftest import HEADING_RATE_DEG, along_one_wall_inputs, odometry_only_sigma
 
 GEO = SensorGeometry(
     arrangement=np.array([0.0, math.pi / 4, math.pi / 2]),
@@ -117,27 +116,13 @@ def test_along_one_wall_the_filter_keeps_the_odometrys_uncertainty() -> None:
     along-wall coordinate at the odometry's, and its particle spread along the wall is
     the odometry-only std (closed form of tests/gwslam/test_observability.py), not a
     position the wall cannot give; slips would widen it, so they are off here."""
-    geo = SensorGeometry(np.array([math.pi / 2]), np.zeros(2),
-                         np.array([[0.025, 0.04], [-0.025, 0.04]]))  # fmt: skip
-    wall = np.array([-math.pi / 2, 0.0])
-    step, n = 0.05, 21
-    x = np.arange(n) * step
-    believed = np.column_stack([x, np.full(n, 0.40), np.zeros(n)])
-    true = np.column_stack([x / 1.02, np.full(n, 0.40), np.zeros(n)])
-    z = np.array([predict_range(q, wall, geo, 0, -1) for q in true])
-    obs = Observations(
-        pose=np.arange(n), arrangement=np.zeros(n, dtype=np.intp),
-        direction=np.full(n, -1), range=z, wall=np.zeros(n, dtype=np.intp),
-    )  # fmt: skip
+    inputs, true = along_one_wall_inputs()
+    believed = inputs[0]
     p = SlamParams(noise="fixed", pf_slip_rate=0.0, pf_particles=4000)
-    sol = solve(believed, believed, wall[None, :] + [0.0, 0.003], obs, geo, p)
+    sol = solve(*inputs, p)
     assert abs(sol.lines[0, 1]) < 1e-3  # the wall's distance, from 3 mm off
     assert np.max(np.abs(sol.poses[:, 1] - true[:, 1])) < 1e-3
-    closed = math.sqrt(
-        p.start_sigma**2
-        + (n - 1) * (p.odometry_translation**2 * step + p.odometry_floor**2)
-        + (p.odometry_scale * (n - 1) * step) ** 2
-    )
+    closed = odometry_only_sigma(p)
     sx, sy = sol.pose_sigma[-1, 0], sol.pose_sigma[-1, 1]
     assert sx == pytest.approx(closed, rel=0.1)
     assert sx > 0.015 and sy < 0.5 * sx
