@@ -141,7 +141,6 @@ def solve(
     rel = relative_motions(believed)
     step_len = np.hypot(rel[:, 0], rel[:, 1])
     cov = step_covariances(believed, p)
-    slip_var = p.pf_slip_sigma**2
     r_var = p.range_sigma**2
 
     x = believed[0] + p.start_sigma * rng.standard_normal((n, 3))
@@ -166,66 +165,20 @@ def solve(
 
     for i in range(n_pose):
         rows = order[starts[i] : starts[i + 1]]
-        if i == 0:
-            # the first pose is known (its prior): the echoes there only update the walls
-            pass
-        else:
-            d = float(step_len[i - 1])
-            scale = 1.0 / (1.0 + bias[:, 1])
-            mx, my = rel[i - 1, 0] * scale, rel[i - 1, 1] * scale
-            c, s = np.cos(x[:, 2]), np.sin(x[:, 2])
-            mu0 = np.column_stack(
-                [x[:, 0] + c * mx - s * my, x[:, 1] + s * mx + c * my,
-                 x[:, 2] + rel[i - 1, 2] + bias[:, 0] * d]
-            )  # fmt: skip
-            # the body-frame translation covariance is isotropic: the same in the world
-            q_walk = np.broadcast_to(np.diag(np.diag(cov[i - 1])), (n, 3, 3))
-            # a slip loses or gains distance along the step, not across it
-            ux, uy = (c * mx - s * my), (s * mx + c * my)
-            norm = np.maximum(np.hypot(ux, uy), 1e-12)
-            ux, uy = ux / norm, uy / norm
-            q_slip = q_walk.copy()
-            q_slip[:, 0, 0] += slip_var * ux * ux
-            q_slip[:, 0, 1] += slip_var * ux * uy
-            q_slip[:, 1, 0] += slip_var * ux * uy
-            q_slip[:, 1, 1] += slip_var * uy * uy
-            p_slip = -math.expm1(-p.pf_slip_rate * d)
-            means, covs, logs = [], [], []
-            for q, prob in ((q_walk, 1.0 - p_slip), (q_slip, p_slip)):
-                if prob <= 0.0:
-                    continue
-                mu = mu0.copy()
-                sig = q.copy()
-                ll = np.full(n, math.log(prob))
-                for r in rows:
-                    j = int(obs.wall[r])
-                    a, dr = int(obs.arrangement[r]), int(obs.direction[r])
-                    pred, hx, hl = range_jacobians_many(mu, wall_mean[:, j], geo, a, dr)
-                    extra = np.einsum("ni,nij,nj->n", hl, wall_cov[:, j], hl) + r_var
-                    mu, sig, lr = _range_update(mu, sig, float(obs.range[r]), pred, hx, extra,
-                                                k_rob)  # fmt: skip
-                    ll = ll + lr
-                means.append(mu)
-                covs.append(sig)
-                logs.append(ll)
-            stacked = np.stack(logs)  # (components, N)
-            top = stacked.max(axis=0)
-            mix = top + np.log(np.exp(stacked - top).sum(axis=0))
-            pick = np.zeros(n, dtype=np.intp)
-            if len(logs) == 2:
-                pick = (rng.random(n) < np.exp(stacked[1] - mix)).astype(np.intp)
-            mu = np.where(pick[:, None] == 0, means[0], means[-1])
-            sig = np.where(pick[:, None, None] == 0, covs[0], covs[-1])
-            vals, vecs = np.linalg.eigh(sig)
-            root = vecs * np.sqrt(np.maximum(vals, 0.0))[:, None, :]
-            x = mu + np.einsum("nij,nj->ni", root, rng.standard_normal((n, 3)))
+        echoes = [(int(obs.wall[r]), int(obs.arrangement[r]), int(obs.direction[r]),
+                   float(obs.range[r])) for r in rows]  # fmt: skip
+        if i > 0:  # the first pose is known (its prior): its echoes only update the walls
+            moves = _motion(x, bias, rel[i - 1], float(step_len[i - 1]), cov[i - 1], p)
+            proposals = [
+                _proposal(mu0, q, prob, echoes, wall_mean, wall_cov, geo, r_var, k_rob)
+                for mu0, q, prob in moves
+            ]
+            x, mix = _draw(proposals, rng)
             logw = logw + mix
-        for r in rows:
-            j = int(obs.wall[r])
-            a, dr = int(obs.arrangement[r]), int(obs.direction[r])
+        for j, a, dr, z in echoes:
             pred, _, hl = range_jacobians_many(x, wall_mean[:, j], geo, a, dr)
             wall_mean[:, j], wall_cov[:, j], _ = _range_update(
-                wall_mean[:, j], wall_cov[:, j], float(obs.range[r]), pred, hl, r_var, k_rob
+                wall_mean[:, j], wall_cov[:, j], z, pred, hl, r_var, k_rob
             )
         top_w = float(logw.max())
         w = np.exp(logw - top_w)
@@ -279,3 +232,80 @@ def _liu_west(theta: NDArray[np.float64], rng: np.random.Generator) -> NDArray[n
     root = vecs * np.sqrt(np.maximum(vals, 0.0))  # a square root of a PSD covariance
     noise = rng.standard_normal(theta.shape) @ root.T
     return a * theta + (1.0 - a) * mean + math.sqrt(1.0 - a * a) * noise
+
+
+#: One echo of a pose: wall index, arrangement index, direction (+1 / -1), range m.
+Echo = tuple[int, int, int, float]
+
+
+def _motion(
+    x: NDArray[np.float64], bias: NDArray[np.float64], rel: NDArray[np.float64], d: float,
+    cov: NDArray[np.float64], p: SlamParams,
+) -> list[tuple[NDArray[np.float64], NDArray[np.float64], float]]:  # fmt: skip
+    """The motion model's components for particles ``x`` (N, 3) with biases (N, 2)
+    after the reported step ``rel`` (3,) of length ``d`` m with body-frame covariance
+    ``cov`` (3, 3): ``(predicted pose (N, 3), covariance (N, 3, 3), probability)`` of
+    the random walk and of a slip (left out when ``pf_slip_rate`` is 0)."""
+    n = x.shape[0]
+    scale = 1.0 / (1.0 + bias[:, 1])
+    mx, my = rel[0] * scale, rel[1] * scale
+    c, s = np.cos(x[:, 2]), np.sin(x[:, 2])
+    mu0 = np.column_stack(
+        [x[:, 0] + c * mx - s * my, x[:, 1] + s * mx + c * my,
+         x[:, 2] + rel[2] + bias[:, 0] * d]
+    )  # fmt: skip
+    # the body-frame translation covariance is isotropic: the same in the world
+    q_walk = np.broadcast_to(np.diag(np.diag(cov)), (n, 3, 3)).copy()
+    p_slip = -math.expm1(-p.pf_slip_rate * d)
+    if p_slip <= 0.0:
+        return [(mu0, q_walk, 1.0)]
+    # a slip loses or gains distance along the step, not across it
+    ux, uy = c * mx - s * my, s * mx + c * my  # the step in the world frame
+    norm = np.maximum(np.hypot(ux, uy), 1e-12)
+    ux, uy = ux / norm, uy / norm
+    slip_var = p.pf_slip_sigma**2
+    q_slip = q_walk.copy()
+    q_slip[:, 0, 0] += slip_var * ux * ux
+    q_slip[:, 0, 1] += slip_var * ux * uy
+    q_slip[:, 1, 0] += slip_var * ux * uy
+    q_slip[:, 1, 1] += slip_var * uy * uy
+    return [(mu0, q_walk, 1.0 - p_slip), (mu0, q_slip, p_slip)]
+
+
+def _proposal(
+    mu0: NDArray[np.float64], q: NDArray[np.float64], prob: float, echoes: list[Echo],
+    wall_mean: NDArray[np.float64], wall_cov: NDArray[np.float64], geo: SensorGeometry,
+    r_var: float, k: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:  # fmt: skip
+    """One motion component updated by the pose's echoes (each wall's uncertainty added
+    to the range's): the proposal's mean (N, 3), covariance (N, 3, 3) and the log of
+    ``prob`` times the echoes' likelihood (N,)."""
+    mu, sig = mu0.copy(), q.copy()
+    ll = np.full(mu.shape[0], math.log(prob))
+    for j, a, dr, z in echoes:
+        pred, hx, hl = range_jacobians_many(mu, wall_mean[:, j], geo, a, dr)
+        extra = np.einsum("ni,nij,nj->n", hl, wall_cov[:, j], hl) + r_var
+        mu, sig, lr = _range_update(mu, sig, z, pred, hx, extra, k)
+        ll = ll + lr
+    return mu, sig, ll
+
+
+def _draw(
+    proposals: list[tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]],
+    rng: np.random.Generator,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """A component per particle by its marginal likelihood, then a pose from its
+    Gaussian: the poses (N, 3) and the log of the mixture's likelihood (N,), the
+    particles' weight update."""
+    stacked = np.stack([ll for _, _, ll in proposals])  # (components, N)
+    top = stacked.max(axis=0)
+    mix = top + np.log(np.exp(stacked - top).sum(axis=0))
+    n = stacked.shape[1]
+    pick = np.zeros(n, dtype=np.intp)
+    if len(proposals) == 2:
+        pick = (rng.random(n) < np.exp(stacked[1] - mix)).astype(np.intp)
+    mu = np.where(pick[:, None] == 0, proposals[0][0], proposals[-1][0])
+    sig = np.where(pick[:, None, None] == 0, proposals[0][1], proposals[-1][1])
+    vals, vecs = np.linalg.eigh(sig)
+    root = vecs * np.sqrt(np.maximum(vals, 0.0))[:, None, :]
+    return mu + np.einsum("nij,nj->ni", root, rng.standard_normal((n, 3))), mix
