@@ -35,10 +35,6 @@ def _slam(args: argparse.Namespace) -> int:
     noise = args.noise or ("fixed" if args.backend == "pf" else "estimated")
     if args.backend != "pf" and (args.particles is not None or args.seed is not None):
         raise SlamInputError("--particles and --seed are options of --backend pf")
-    if args.backend == "pf" and noise == "estimated":
-        raise SlamInputError(
-            "--noise estimated needs --backend gtsam (the pf back end takes the levels as given)"
-        )
     dataset = options.input_file(args.dataset, what="dataset")
     tum = args.tum if args.tum is not None else _tum_default(args.output)
     with OutputSet(inputs=[dataset]) as out:

@@ -44,8 +44,8 @@ if TYPE_CHECKING:
     from .problem import Observations
 
 __all__ = [
-    "SlamResult", "slam", "slam_map", "reposition", "observations_of", "reestimated",
-    "estimate_noise",
+    "SlamResult", "slam", "slam_map", "check_backend", "reposition", "observations_of",
+    "reestimated", "estimate_noise",
 ]  # fmt: skip
 
 #: A variance factor this close to 1 ends the noise rounds.
@@ -202,6 +202,18 @@ def _walls_at(
     return found, placed
 
 
+def check_backend(backend: str, sp: SlamParams) -> None:
+    """Raise :class:`SlamInputError` unless ``backend`` is known and can run with
+    ``sp`` (the pf back end takes the noise levels as given)."""
+    if backend not in BACKENDS:
+        raise SlamInputError(f"unknown SLAM back end {backend!r}; known: {', '.join(BACKENDS)}")
+    if backend == "pf" and sp.noise == "estimated":
+        raise SlamInputError(
+            "noise='estimated' (gwogm slam --noise estimated) needs the gtsam back end: the "
+            "pf back end takes the noise levels as given (noise='fixed')"
+        )
+
+
 def slam(
     ds: Dataset,
     params: MappingParams | None = None,
@@ -227,14 +239,8 @@ def slam(
     BackendUnavailableError
         The back end's library is not installed.
     """
-    if backend not in BACKENDS:
-        raise SlamInputError(f"unknown SLAM back end {backend!r}; known: {', '.join(BACKENDS)}")
     sp = slam_params or SlamParams()
-    if backend == "pf" and sp.noise == "estimated":
-        raise SlamInputError(
-            "the pf back end takes the noise levels as given (noise='fixed', gwogm slam "
-            "--noise fixed): their estimate needs the gtsam back end's least-squares solution"
-        )
+    check_backend(backend, sp)
     if backend == "pf":
         from .pf_backend import solve
     else:
@@ -306,6 +312,7 @@ def slam_map(
 ) -> tuple[OccupancyMap, SlamResult]:
     """:func:`slam`, then ogm's map from the corrected poses (its echo table placed at
     them), carrying the corrected trajectory (``slam_pose``, ``slam_sigma``)."""
+    check_backend(backend, slam_params or SlamParams())  # before the echoes are extracted
     p = (params or MappingParams.from_dataset(ds)).resolved(ds)
     table = extract_echoes(ds, p)
     res = slam(ds, p, slam_params, backend=backend, echoes=table)
