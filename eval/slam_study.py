@@ -154,6 +154,8 @@ def _slam_param(arg: str) -> tuple[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    import gwslam
+
     ap = argparse.ArgumentParser(prog="python -m eval.slam_study", description=__doc__)
     ap.add_argument("datasets", nargs="+", metavar="DATA.h5")
     ap.add_argument("-o", "--output", required=True, metavar="DIR")
@@ -163,10 +165,8 @@ def main(argv: list[str] | None = None) -> int:
         help="a gwslam.SlamParams field (a number, true/false or a word), e.g. "
         "odometry_heading_deg=0.1 or noise=fixed",
     )  # fmt: skip
-    ap.add_argument("--backend", choices=("gtsam", "pf"), default="gtsam")
+    ap.add_argument("--backend", choices=gwslam.BACKENDS, default="gtsam")
     args = ap.parse_args(argv)
-    import gwslam
-
     given = dict(_slam_param(a) for a in args.slam_param)
     sp = gwslam.SlamParams(**given)
     out = Path(args.output)
