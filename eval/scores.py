@@ -10,11 +10,13 @@ The JSON (docs/evaluation.md; the keys are a contract)::
      "range_breakdown": {"arrangement": {...}, "kind": {...}},
      "histogram_fine": {"edges_mm", "counts"},
      "pose": {"final_drift_m", "rms_drift_m", "max_drift_m", "final_heading_drift_deg"},
-     "trajectory": {"ape", "ape_aligned", "rpe", "odometry", ...}}
+     "trajectory": {"ape", "ape_aligned", "rpe", "odometry", "map_aligned", ...}}
 
 ``pose`` (eval.pose_scores) is present only when the dataset has a ``truth/pose``;
 ``trajectory`` (eval.trajectory_scores, evo's APE and RPE) only when, besides, the map
-carries corrected poses (``slam/pose``, ``gwogm slam``).
+carries corrected poses (``slam/pose``, ``gwogm slam``); its ``map_aligned`` is the
+``map`` section against the truth moved into the SLAM frame by evo's alignment of the
+trajectories (eval.trajectory_scores).
 
 NaN (undefined, e.g. sigma of fewer than two errors) is written as ``null``.
 """
@@ -221,11 +223,17 @@ def score_objects(
         scores["pose"] = pose_drift(true_pose, ds.pose)
         slam_pose = getattr(omap, "slam_pose", None)
         if slam_pose is not None:
-            from .trajectory_scores import trajectory_scores
+            from .trajectory_scores import rigid_alignment, trajectory_scores
 
-            scores["trajectory"] = trajectory_scores(
+            block = trajectory_scores(
                 true_pose, slam_pose, ds.pose, backend=getattr(omap, "slam_backend", "")
             )
+            rot, shift = rigid_alignment(true_pose, slam_pose)
+            block["map_aligned"] = map_scores(
+                truth.moved(rot.T, -rot.T @ shift), omap.log_odds, omap.grid,
+                tolerance=tolerance, occupied_p=occupied_p, free_p=free_p,
+            )  # fmt: skip
+            scores["trajectory"] = block
     walls = getattr(omap, "walls", None)
     if walls is not None:
         scores["walls"] = wall_scores(walls.segments, truth, tolerance=tolerance)
@@ -321,6 +329,8 @@ def headline(scores: dict[str, Any]) -> str:
             f"{f(tr['ape_aligned']['translation']['rmse_mm'], '.2f')} mm, heading RMSE "
             f"{f(tr['ape']['heading']['rmse_deg'], '.2f')} deg"
         )
+        if "map_aligned" in tr:
+            lines.append(f"map F1 after that alignment: {f(tr['map_aligned']['f1'], '.3f')}")
     return "\n".join(
         [
             f"range: n {r['n']}, sigma {f(r['sigma_mm'], '.2f')} mm (paper: < 1.7 mm), "

@@ -8,7 +8,8 @@ dataset has the true ones (``truth/pose``), the scores gain::
                             "heading": {"rmse_deg", "median_deg", "max_deg"}},
                     "ape_aligned": {...as ape...},
                     "rpe": {"delta_m", "translation": {...}, "heading": {...}},
-                    "odometry": {"ape", "ape_aligned", "rpe"}}}
+                    "odometry": {"ape", "ape_aligned", "rpe"},
+                    "map_aligned": {...as map...}}}
 
 Every number is evo's own (``evo.core.metrics``): ``APE`` of the translation part and of
 the rotation angle (deg), unaligned (the map frame is the start pose's) and after evo's
@@ -18,6 +19,12 @@ The poses go to evo as :mod:`gwslam.tum` writes them (z = 0, a turn about z,
 timestamp = pose index), so ``evo_ape tum truth.tum slam.tum`` on the files of
 ``gwogm slam`` gives the same figures (tested). ``odometry`` is the same for the
 dataset's believed poses, for comparison.
+
+``map_aligned`` (added by :func:`eval.scores.score_objects`) scores the map against the
+true geometry moved into the estimate's frame by the inverse of that alignment
+(:func:`rigid_alignment`): the map's error once the one rotation and translation the
+echoes cannot fix (docs/slam.md, "What is observable") is taken out, as evo does for the
+trajectory.
 """
 
 from __future__ import annotations
@@ -30,7 +37,14 @@ from numpy.typing import NDArray
 
 from .errors import EvalInputError
 
-__all__ = ["RPE_DELTA_M", "STAT_KEYS", "trajectory_scores", "trajectory_errors", "to_evo"]
+__all__ = [
+    "RPE_DELTA_M",
+    "STAT_KEYS",
+    "rigid_alignment",
+    "to_evo",
+    "trajectory_errors",
+    "trajectory_scores",
+]
 
 #: m of path between the two poses of a relative-error pair.
 RPE_DELTA_M = 1.0
@@ -62,6 +76,21 @@ def to_evo(poses: NDArray[np.float64]) -> Any:
     return trajectory.PoseTrajectory3D(
         positions_xyz=xyz, orientations_quat_wxyz=wxyz, timestamps=np.arange(len(q), dtype=float)
     )
+
+
+def rigid_alignment(
+    true_pose: Any, estimate: Any
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The rigid motion ``x -> R x + t`` that best lays the estimate's positions on the
+    true ones: evo's Umeyama alignment (rotation and translation, no scale), the one
+    ``ape_aligned`` applies. Returns ``R`` (2, 2) and ``t`` (2,) m; both trajectories
+    (P, 3) x m, y m, heading rad."""
+    from evo.core import geometry
+
+    _evo()
+    ref, est = to_evo(np.asarray(true_pose)), to_evo(np.asarray(estimate))
+    r, t, _ = geometry.umeyama_alignment(est.positions_xyz.T, ref.positions_xyz.T, False)
+    return np.asarray(r, dtype=np.float64)[:2, :2], np.asarray(t, dtype=np.float64)[:2]
 
 
 def _stats(metric: Any, scale: float, unit: str) -> dict[str, float]:

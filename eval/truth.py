@@ -80,6 +80,20 @@ class TrueGeometry:
         have = set(self.kind.tolist())
         return [k for k in FEATURE_KINDS if k in have]
 
+    def moved(self, rotation: Any, translation: Any) -> TrueGeometry:
+        """The same geometry after the rigid motion ``x -> R x + t`` (``rotation`` a
+        (2, 2) rotation matrix, ``translation`` (2,) m): segments and plate polygon."""
+        r = np.asarray(rotation, dtype=np.float64).reshape(2, 2)
+        t = np.asarray(translation, dtype=np.float64).reshape(2)
+        ends = self.segments.reshape(-1, 2) @ r.T + t
+        plate = None
+        if self.plate is not None:
+            from shapely.affinity import affine_transform
+
+            coeffs = [r[0, 0], r[0, 1], r[1, 0], r[1, 1], t[0], t[1]]
+            plate = affine_transform(self.plate, coeffs)
+        return TrueGeometry(ends.reshape(-1, 4), self.kind.copy(), plate)
+
 
 def truth_from_segments(
     segments: Any, kind: Sequence[str], *, plate: Polygon | None = None

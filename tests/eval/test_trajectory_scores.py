@@ -18,6 +18,7 @@ import pytest
 
 pytest.importorskip("evo")
 
+import eval.trajectory_scores as eval_traj  # noqa: E402
 from eval.trajectory_scores import RPE_DELTA_M, trajectory_errors  # noqa: E402
 from gwslam.tum import read_tum, write_tum  # noqa: E402
 
@@ -76,3 +77,56 @@ def test_block_equals_evo_command_line(tmp_path: Path, seed: int) -> None:
                 tool, args, key,
             )  # fmt: skip
     assert block["ape"]["translation"]["rmse_mm"] > 1.0  # the walk drifts: not a trivial zero
+
+
+def _motion(angle: float, shift: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s], [s, c]]), np.asarray(shift, dtype=float)
+
+
+def _moved(poses: np.ndarray, rot: np.ndarray, shift: np.ndarray) -> np.ndarray:
+    """Poses after ``x -> R x + t`` (headings turned by R's angle)."""
+    out = poses.copy()
+    out[:, :2] = poses[:, :2] @ rot.T + shift
+    out[:, 2] += np.arctan2(rot[1, 0], rot[0, 0])
+    return out
+
+
+def test_rigid_alignment_recovers_a_known_motion() -> None:
+    """Truth: the motion itself. An estimate that is the true loop moved by ``G`` is laid
+    back by ``G^-1`` exactly, and that alignment gives evo's aligned APE of zero."""
+    true, _ = _walk(0)
+    rot, shift = _motion(np.radians(0.7), (0.012, -0.004))
+    est = _moved(true, rot, shift)
+    r, t = eval_traj.rigid_alignment(true, est)
+    assert np.allclose(r, rot.T, atol=1e-9)
+    assert np.allclose(t, -rot.T @ shift, atol=1e-9)
+    block = trajectory_errors(true, est)
+    assert block["ape"]["translation"]["rmse_mm"] > 5.0
+    assert block["ape_aligned"]["translation"]["rmse_mm"] < 1e-5
+
+
+def test_map_aligned_scores_a_rigidly_moved_map_as_the_true_one(lab_v2_run) -> None:
+    """A map built from the true poses turned by 0.6 deg about the start (what SLAM's
+    unobservable rotation does) scores lower than the true-pose map unaligned; moved back
+    by the trajectories' alignment it scores as the true-pose map (same echoes, same
+    walls, only rasterised at other cell phases)."""
+    import dataclasses
+
+    import ogm
+    from eval.scores import score_objects
+
+    ds = ogm.read_dataset(lab_v2_run.files["data"])
+    true = np.asarray(ds.truth.pose)
+    p = ogm.MappingParams.from_dataset(ds, model="wall")
+    true_map = ogm.build_map(dataclasses.replace(ds, pose=true), p)
+    rot, _ = _motion(np.radians(0.6), (0.0, 0.0))
+    shift = true[0, :2] - rot @ true[0, :2]  # about the first pose
+    turned = _moved(true, rot, shift)
+    m = ogm.build_map(dataclasses.replace(ds, pose=turned), p)
+    m = dataclasses.replace(m, slam_pose=turned, slam_backend="test")
+    f1_true = score_objects(true_map, ds).scores["map"]["f1"]
+    scores = score_objects(m, ds).scores
+    assert scores["map"]["f1"] < f1_true - 0.1
+    assert scores["trajectory"]["map_aligned"]["f1"] == pytest.approx(f1_true, abs=0.02)
+    assert scores["trajectory"]["ape_aligned"]["translation"]["rmse_mm"] < 1e-3
