@@ -53,9 +53,12 @@ def study_one(
     seconds = time.perf_counter() - t0
     at_truth = dataclasses.replace(ds, pose=true)
     true_map = ogm.build_map(at_truth, p)
-    f1 = {}
+    f1: dict[str, Any] = {}
     for name, m in (("odometry", odo_map), ("slam", slam_map), ("true_pose", true_map)):
-        f1[name] = score_objects(m, ds).scores["map"]["f1"]
+        scores = score_objects(m, ds).scores
+        f1[name] = scores["map"]["f1"]
+        if name == "slam":  # None without truth/pose (no drift: nothing to align)
+            f1["slam_aligned"] = scores.get("trajectory", {}).get("map_aligned", {}).get("f1")
     travelled = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(ds.pose[:, :2], axis=0).T))])
     moved = np.hypot(*(res.poses[:, :2] - np.asarray(ds.pose)[:, :2]).T)
     record = {
@@ -99,12 +102,24 @@ def _median(rows: list[dict[str, Any]], get: Any) -> float:
     return float(np.median(vals)) if vals else float("nan")
 
 
+def _f1_cell(v: float) -> str:
+    """An F1 for the table; ``n/a`` where there is none (no ``truth/pose`` to align to)."""
+    return f"{v:.3f}" if np.isfinite(v) else "n/a"
+
+
+def _ratio(record: dict[str, Any], which: str) -> float:
+    """Odometry's translation RMSE over SLAM's, ``which`` = ``ape`` or ``ape_aligned``."""
+    odo = record["odometry"][which]["translation"]["rmse_mm"]
+    return float(odo / max(record["slam"][which]["translation"]["rmse_mm"], 1e-12))
+
+
 def summarise(records: list[dict[str, Any]]) -> str:
     """The markdown table: one row per dataset, then the medians per scenario."""
     head = (
         "| dataset | path m | APE RMSE odometry mm | APE RMSE SLAM mm | ratio | SLAM aligned mm "
-        "| heading RMSE odo / SLAM deg | F1 odometry | F1 SLAM | F1 true pose | SLAM s |\n"
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n"
+        "| ratio aligned | heading RMSE odo / SLAM deg | F1 odometry | F1 SLAM | F1 SLAM aligned "
+        "| F1 true pose | SLAM s |\n"
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n"
     )
 
     def row(name: str, rs: list[dict[str, Any]]) -> str:
@@ -113,13 +128,14 @@ def summarise(records: list[dict[str, Any]]) -> str:
         a = _median(rs, lambda r: r["slam"]["ape_aligned"]["translation"]["rmse_mm"])
         ho = _median(rs, lambda r: r["odometry"]["ape"]["heading"]["rmse_deg"])
         hs = _median(rs, lambda r: r["slam"]["ape"]["heading"]["rmse_deg"])
-        ratio = _median(rs, lambda r: r["odometry"]["ape"]["translation"]["rmse_mm"]
-                        / max(r["slam"]["ape"]["translation"]["rmse_mm"], 1e-12))  # fmt: skip
+        ratio = _median(rs, lambda r: _ratio(r, "ape"))
+        ratio_a = _median(rs, lambda r: _ratio(r, "ape_aligned"))
         return (
             f"| {name} | {_median(rs, lambda r: r['path_m']):.1f} | {o:.2f} | {s:.2f} | "
-            f"{ratio:.1f} | {a:.2f} | {ho:.2f} / {hs:.2f} | "
+            f"{ratio:.1f} | {a:.2f} | {ratio_a:.1f} | {ho:.2f} / {hs:.2f} | "
             f"{_median(rs, lambda r: r['f1']['odometry']):.3f} | "
             f"{_median(rs, lambda r: r['f1']['slam']):.3f} | "
+            f"{_f1_cell(_median(rs, lambda r: r['f1'].get('slam_aligned')))} | "
             f"{_median(rs, lambda r: r['f1']['true_pose']):.3f} | "
             f"{_median(rs, lambda r: r['slam_seconds']):.1f} |\n"
         )
