@@ -96,7 +96,7 @@ def study_rotation(path: str | Path) -> dict[str, Any]:
     import ogm
     from gwslam.gtsam_backend import Observations, solve
     from gwslam.model import SensorGeometry, predict_range
-    from gwslam.pipeline import _walls_at, observations_of
+    from gwslam.pipeline import observations_of, walls_at
     from ogm.echoes import extract_echoes
 
     ds = ogm.read_dataset(path)
@@ -111,7 +111,7 @@ def study_rotation(path: str | Path) -> dict[str, Any]:
         noise="fixed", odometry_translation=res.odometry_translation,
         odometry_heading_deg=res.odometry_heading_deg, range_sigma=res.range_sigma,
     )  # fmt: skip
-    found, _ = _walls_at(dataclasses.replace(ds, pose=res.poses), table, p, sp.tolerances[-1])
+    found, _ = walls_at(dataclasses.replace(ds, pose=res.poses), table, p, sp.tolerances[-1])
     found_obs, lines = observations_of(found, table)
     obs = cast(Observations, found_obs)
     tl = _fit_lines(obs, lines, true, geo)

@@ -45,7 +45,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "SlamResult", "slam", "slam_map", "check_backend", "reposition", "observations_of",
-    "reestimated", "estimate_noise",
+    "reestimated", "estimate_noise", "walls_at",
 ]  # fmt: skip
 
 #: A variance factor this close to 1 ends the noise rounds.
@@ -189,9 +189,13 @@ def estimate_noise(
     return sp
 
 
-def _walls_at(
+def walls_at(
     ds: Dataset, table: EchoTable, p: MappingParams, tolerance: float
 ) -> tuple[WallSet, EchoTable]:
+    """The association step of the loop: ``table``'s echoes placed at ``ds.pose``
+    (:func:`reposition`) and the wall mapper run on them with ``wall_tolerance`` =
+    ``tolerance`` (m). Returns the walls (their echoes' labels say which echo observes
+    which wall) and the placed echo table."""
     placed = reposition(table, ds)
     cones = cones_of(ds, placed, p)
     pk = dataclasses.replace(p, wall_tolerance=tolerance)
@@ -258,7 +262,7 @@ def slam(
     n = len(sp.tolerances)
     estimating = sp.noise == "estimated"
     for k, tol in enumerate(sp.tolerances):
-        found, _ = _walls_at(dataclasses.replace(ds, pose=est), table, p, tol)
+        found, _ = walls_at(dataclasses.replace(ds, pose=est), table, p, tol)
         found_obs, found_lines = observations_of(found, table)
         if len(found_obs) == 0:  # type: ignore[arg-type]
             if sol is None:
